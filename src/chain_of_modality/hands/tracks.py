@@ -2,28 +2,54 @@
 
 from __future__ import annotations
 
+import json
+import math
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 
+from chain_of_modality.errors import DemoFormatError, SignalError
+
 HANDS = ("left", "right")
 TIPS = ("thumb_tip", "middle_tip")
+
+HANDS_JSON_VERSION = 1
+"""Version of the ``hands.json`` layout written by :func:`save_hands_json`."""
+
+DEFAULT_MAX_GAP_S = 0.2
+"""Longest gap [s] that :func:`fill_gaps` bridges; a hand unseen for longer is left empty."""
+
+_PIXEL_DECIMALS = 3  # 1/1000 px: far below tracker noise, keeps hands.json small
+_SCORE_DECIMALS = 4
+_TIME_DECIMALS = 6  # 1 us
 
 
 @dataclass(frozen=True)
 class HandTracks:
     """Pixel tracks of two fingertips of each hand, one row per video frame.
 
+    A hand is either fully seen in a frame (both tips and its confidence are finite) or
+    not seen at all (all NaN); the constructor rejects anything in between, so every
+    consumer can test one coordinate for visibility.
+
     Attributes:
         fps: frame rate [Hz].
         width: image width [px].
         height: image height [px].
-        source: what produced the tracks (e.g. ``mediapipe-hands-0.10.21``, ``synthetic``).
-        times: (n_frames,) frame times [s].
+        source: what produced the tracks (e.g. ``mediapipe-hands-0.10.21-full``, ``synthetic``).
+        times: (n_frames,) frame times [s], strictly increasing.
         points: (n_frames, 2, 2, 2) float64 pixels, indexed [frame, hand (left, right),
-            tip (thumb_tip, middle_tip), (x, y)]; NaN where the hand was not seen.
+            tip (thumb_tip, middle_tip), (x, y)], x to the right and y down; NaN where the
+            hand was not seen.
         confidence: (n_frames, 2) float64 in [0, 1]; NaN where the hand was not seen.
         interpolated: (n_frames, 2) bool, True where a short gap was filled.
+        hand_size: optional (n_frames, 2) float64 [px], the wrist to middle-finger-knuckle
+            distance of each hand, used to normalise apertures; NaN where unknown, None
+            when the source gives no hand size at all.
     """
 
     fps: float
@@ -34,3 +60,392 @@ class HandTracks:
     points: np.ndarray
     confidence: np.ndarray
     interpolated: np.ndarray
+    hand_size: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fps) and self.fps > 0):
+            raise SignalError(f"hand tracks: fps must be a positive number, got {self.fps!r}")
+        if self.width <= 0 or self.height <= 0:
+            raise SignalError(f"hand tracks: image size must be positive, got {self.width}x{self.height}")
+        times = np.asarray(self.times, dtype=np.float64)
+        n = len(times)
+        arrays = {
+            "times": (times, (n,)),
+            "points": (np.asarray(self.points, dtype=np.float64), (n, 2, 2, 2)),
+            "confidence": (np.asarray(self.confidence, dtype=np.float64), (n, 2)),
+            "interpolated": (np.asarray(self.interpolated, dtype=bool), (n, 2)),
+        }
+        if self.hand_size is not None:
+            arrays["hand_size"] = (np.asarray(self.hand_size, dtype=np.float64), (n, 2))
+        for name, (array, shape) in arrays.items():
+            if array.shape != shape:
+                raise SignalError(f"hand tracks: {name} has shape {array.shape}, expected {shape}")
+            object.__setattr__(self, name, array)
+        if n > 1 and not np.all(np.diff(times) > 0):
+            raise SignalError("hand tracks: times must be strictly increasing")
+        coords_seen = np.isfinite(self.points).reshape(n, 2, 4)
+        seen = coords_seen.all(axis=2)
+        if np.any(coords_seen.any(axis=2) != seen) or np.any(np.isfinite(self.confidence) != seen):
+            raise SignalError(
+                "hand tracks: a hand must have both tips and its confidence finite, or all NaN, in each frame"
+            )
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return len(self.times)
+
+    @property
+    def seen(self) -> np.ndarray:
+        """(n_frames, 2) bool: True where the hand (left, right) has fingertips."""
+        return np.isfinite(self.points[:, :, 0, 0])
+
+    def hand(self, side: str) -> np.ndarray:
+        """Fingertips of one hand.
+
+        Args:
+            side: ``"left"`` or ``"right"``.
+
+        Returns:
+            (n_frames, 2, 2) view into ``points``: [frame, tip (thumb_tip, middle_tip), (x, y)] [px].
+
+        Raises:
+            SignalError: ``side`` is not a hand name.
+        """
+        return self.points[:, hand_index(side)]
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``hands.json`` document: plain JSON types, ``null`` for an unseen hand, no NaN."""
+        frames = []
+        for k in range(self.n_frames):
+            hands: dict[str, Any] = {}
+            for h, side in enumerate(HANDS):
+                if not np.isfinite(self.points[k, h, 0, 0]):
+                    hands[side] = None
+                    continue
+                entry: dict[str, Any] = {
+                    tip: [round(float(v), _PIXEL_DECIMALS) for v in self.points[k, h, t]]
+                    for t, tip in enumerate(TIPS)
+                }
+                entry["confidence"] = round(float(self.confidence[k, h]), _SCORE_DECIMALS)
+                entry["interpolated"] = bool(self.interpolated[k, h])
+                if self.hand_size is not None and np.isfinite(self.hand_size[k, h]):
+                    entry["hand_size"] = round(float(self.hand_size[k, h]), _PIXEL_DECIMALS)
+                hands[side] = entry
+            frames.append({"t": round(float(self.times[k]), _TIME_DECIMALS), "hands": hands})
+        return {
+            "format_version": HANDS_JSON_VERSION,
+            "fps": float(self.fps),
+            "width": int(self.width),
+            "height": int(self.height),
+            "source": self.source,
+            "frames": frames,
+        }
+
+    @classmethod
+    def from_json(cls, document: Any) -> HandTracks:
+        """Validate a ``hands.json`` document and build the tracks.
+
+        Args:
+            document: the parsed JSON (see :meth:`to_json` for the layout).
+
+        Returns:
+            The tracks; ``hand_size`` is None unless some hand in the file has one.
+
+        Raises:
+            DemoFormatError: a key is missing, a value has the wrong type, a coordinate is
+                NaN or infinite, or times do not increase; the message names the frame and field.
+        """
+        doc = _require_type(document, dict, "the document")
+        version = doc.get("format_version", HANDS_JSON_VERSION)
+        if version != HANDS_JSON_VERSION:
+            raise DemoFormatError(
+                f"format_version is {version!r}, this version reads {HANDS_JSON_VERSION}; "
+                "recompute it with `com hands`"
+            )
+        fps = _require_number(_require_key(doc, "fps", "the document"), "fps")
+        if fps <= 0:
+            raise DemoFormatError(f"fps must be positive, got {fps!r}")
+        width = _require_size(_require_key(doc, "width", "the document"), "width")
+        height = _require_size(_require_key(doc, "height", "the document"), "height")
+        source = _require_type(_require_key(doc, "source", "the document"), str, "source")
+        frames = _require_type(_require_key(doc, "frames", "the document"), list, "frames")
+
+        n = len(frames)
+        times = np.empty(n)
+        points = np.full((n, 2, 2, 2), np.nan)
+        confidence = np.full((n, 2), np.nan)
+        interpolated = np.zeros((n, 2), dtype=bool)
+        hand_size = np.full((n, 2), np.nan)
+        for k, frame in enumerate(frames):
+            where = f"frames[{k}]"
+            frame = _require_type(frame, dict, where)
+            times[k] = _require_number(_require_key(frame, "t", where), f"{where}.t")
+            if k and times[k] <= times[k - 1]:
+                raise DemoFormatError(f"{where}.t = {times[k]} does not increase (previous {times[k - 1]})")
+            hands = _require_type(_require_key(frame, "hands", where), dict, f"{where}.hands")
+            unknown = sorted(set(hands) - set(HANDS))
+            if unknown:
+                raise DemoFormatError(
+                    f"{where}.hands has unknown key {unknown[0]!r}; valid keys: left, right"
+                )
+            for h, side in enumerate(HANDS):
+                entry = _require_key(hands, side, f"{where}.hands")
+                if entry is None:
+                    continue
+                field = f"{where}.hands.{side}"
+                entry = _require_type(entry, dict, field)
+                for t, tip in enumerate(TIPS):
+                    points[k, h, t] = _require_point(_require_key(entry, tip, field), f"{field}.{tip}")
+                score = _require_number(_require_key(entry, "confidence", field), f"{field}.confidence")
+                if not 0.0 <= score <= 1.0:
+                    raise DemoFormatError(f"{field}.confidence must lie in [0, 1], got {score}")
+                confidence[k, h] = score
+                interpolated[k, h] = _require_type(
+                    _require_key(entry, "interpolated", field), bool, f"{field}.interpolated"
+                )
+                if "hand_size" in entry:
+                    size = _require_number(entry["hand_size"], f"{field}.hand_size")
+                    if size <= 0:
+                        raise DemoFormatError(f"{field}.hand_size must be positive, got {size}")
+                    hand_size[k, h] = size
+        return cls(
+            fps=fps,
+            width=width,
+            height=height,
+            source=source,
+            times=times,
+            points=points,
+            confidence=confidence,
+            interpolated=interpolated,
+            hand_size=hand_size if np.isfinite(hand_size).any() else None,
+        )
+
+    def resample(
+        self, fps: float, n_frames: int, *, method: Literal["linear", "nearest"] = "linear"
+    ) -> HandTracks:
+        """The tracks on another frame clock, frame k at time k / fps.
+
+        Used when the tracks were computed at another rate than the video's (e.g. an
+        external tracker). A target time more than half a source frame outside the source
+        span gets no hand.
+
+        Args:
+            fps: target frame rate [Hz].
+            n_frames: target frame count.
+            method: ``"linear"`` interpolates between the two source frames around each
+                target time (no hand if either lacks it; flagged interpolated if either is);
+                ``"nearest"`` copies the closest source frame.
+
+        Returns:
+            New tracks with ``n_frames`` rows.
+
+        Raises:
+            SignalError: ``fps`` or ``n_frames`` is not positive, ``method`` is unknown, or
+                the tracks have no frame.
+        """
+        if not (math.isfinite(fps) and fps > 0) or n_frames <= 0:
+            raise SignalError(f"resample: need fps > 0 and n_frames > 0, got fps={fps}, n_frames={n_frames}")
+        if method not in ("linear", "nearest"):
+            raise SignalError(f"resample: unknown method {method!r}; valid methods: linear, nearest")
+        if self.n_frames == 0:
+            raise SignalError("resample: the tracks have no frame")
+        target = np.arange(n_frames) / fps
+        half_frame = 0.5 / self.fps
+        inside = (target >= self.times[0] - half_frame) & (target <= self.times[-1] + half_frame)
+        clamped = np.clip(target, self.times[0], self.times[-1])
+        if self.n_frames == 1:
+            lower = upper = np.zeros(n_frames, dtype=int)
+            weight = np.zeros(n_frames)
+        else:
+            upper = np.clip(np.searchsorted(self.times, clamped, side="right"), 1, self.n_frames - 1)
+            lower = upper - 1
+            weight = (clamped - self.times[lower]) / (self.times[upper] - self.times[lower])
+        if method == "nearest":
+            weight = np.where(weight < 0.5, 0.0, 1.0)
+
+        def blend(values: np.ndarray) -> np.ndarray:
+            w = weight.reshape((-1,) + (1,) * (values.ndim - 1))
+            low, high = values[lower], values[upper]
+            # Exact source samples take one side only, so a hand missing next door does not erase them.
+            out = np.where(w <= 0, low, np.where(w >= 1, high, (1 - w) * low + w * high))
+            out[~inside] = np.nan
+            return out
+
+        uses_lower = (weight < 1)[:, None]
+        uses_upper = (weight > 0)[:, None]
+        interpolated = (self.interpolated[lower] & uses_lower) | (self.interpolated[upper] & uses_upper)
+        return HandTracks(
+            fps=fps,
+            width=self.width,
+            height=self.height,
+            source=self.source,
+            times=target,
+            points=blend(self.points),
+            confidence=blend(self.confidence),
+            interpolated=interpolated & inside[:, None],
+            hand_size=None if self.hand_size is None else blend(self.hand_size),
+        )
+
+
+def hand_index(side: str) -> int:
+    """Index of a hand name in ``HANDS``.
+
+    Raises:
+        SignalError: ``side`` is not ``"left"`` or ``"right"``.
+    """
+    if side not in HANDS:
+        raise SignalError(f"unknown hand {side!r}; valid hands: left, right")
+    return HANDS.index(side)
+
+
+def fill_gaps(tracks: HandTracks, max_gap_s: float = DEFAULT_MAX_GAP_S) -> HandTracks:
+    """Bridge short disappearances of a hand by linear interpolation in time.
+
+    A gap is a run of frames where a hand is unseen between two frames where it is seen;
+    its duration is (frames in the gap) / fps. Gaps up to ``max_gap_s`` are filled (tips,
+    confidence and hand size interpolated linearly, ``interpolated`` set); longer gaps, and
+    frames before the first or after the last sighting, stay empty: a tracker dropping a
+    hand for a few frames is noise, a hand gone for longer is information.
+
+    Args:
+        tracks: the tracks to fill.
+        max_gap_s: longest gap to fill [s]; 0 fills nothing.
+
+    Returns:
+        New tracks; the input is not modified.
+
+    Raises:
+        SignalError: ``max_gap_s`` is negative or not finite.
+    """
+    if not (math.isfinite(max_gap_s) and max_gap_s >= 0):
+        raise SignalError(f"fill_gaps: max_gap_s must be a non-negative number of seconds, got {max_gap_s}")
+    max_gap_frames = int(math.floor(max_gap_s * tracks.fps + 1e-9))
+    points = tracks.points.copy()
+    confidence = tracks.confidence.copy()
+    interpolated = tracks.interpolated.copy()
+    hand_size = None if tracks.hand_size is None else tracks.hand_size.copy()
+    times = tracks.times
+    for h in range(len(HANDS)):
+        for start, stop in _bounded_gaps(tracks.seen[:, h]):
+            if stop - start > max_gap_frames:
+                continue
+            before, after = start - 1, stop
+            weight = (times[start:stop] - times[before]) / (times[after] - times[before])
+            for values in (points, confidence, hand_size):
+                if values is None:
+                    continue
+                w = weight.reshape((-1,) + (1,) * (values.ndim - 2))
+                values[start:stop, h] = (1 - w) * values[before, h] + w * values[after, h]
+            interpolated[start:stop, h] = True
+    return HandTracks(
+        fps=tracks.fps,
+        width=tracks.width,
+        height=tracks.height,
+        source=tracks.source,
+        times=times,
+        points=points,
+        confidence=confidence,
+        interpolated=interpolated,
+        hand_size=hand_size,
+    )
+
+
+def load_hands_json(path: str | os.PathLike[str]) -> HandTracks:
+    """Read and validate a ``hands.json`` file.
+
+    Raises:
+        DemoFormatError: the file is missing, is not JSON, or breaks the layout; the
+            message starts with the path.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DemoFormatError(f"{path}: no such file; compute it with `com hands`") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise DemoFormatError(f"{path}: cannot read ({error})") from None
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise DemoFormatError(
+            f"{path}: not valid JSON ({error.msg} at line {error.lineno}, column {error.colno}); "
+            "recompute it with `com hands`"
+        ) from None
+    try:
+        return HandTracks.from_json(document)
+    except DemoFormatError as error:
+        raise DemoFormatError(f"{path}: {error}") from None
+
+
+def save_hands_json(tracks: HandTracks, path: str | os.PathLike[str]) -> None:
+    """Write ``hands.json`` atomically: a temporary file in the same folder, then a rename.
+
+    A crash mid-write therefore never leaves a truncated file behind for the next run.
+    """
+    path = Path(path)
+    text = json.dumps(tracks.to_json(), allow_nan=False, separators=(",", ":"))
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(text)
+            file.write("\n")
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def _bounded_gaps(seen: np.ndarray) -> list[tuple[int, int]]:
+    """Runs [start, stop) of False in ``seen`` with a True frame on both sides."""
+    change = np.diff(seen.astype(np.int8))
+    starts = np.flatnonzero(change == -1) + 1
+    stops = np.flatnonzero(change == 1) + 1
+    if len(starts) == 0:
+        return []
+    stops = stops[stops > starts[0]]
+    return list(zip(starts[: len(stops)].tolist(), stops.tolist(), strict=True))
+
+
+def _require_key(mapping: dict[str, Any], key: str, where: str) -> Any:
+    if key not in mapping:
+        raise DemoFormatError(f"{where} lacks the key {key!r}")
+    return mapping[key]
+
+
+def _require_type(value: Any, kind: type, field: str) -> Any:
+    if not isinstance(value, kind):
+        raise DemoFormatError(f"{field} must be a JSON {_JSON_NAMES[kind]}, got {_describe(value)}")
+    return value
+
+
+def _require_number(value: Any, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise DemoFormatError(f"{field} must be a number, got {_describe(value)}")
+    if not math.isfinite(value):
+        raise DemoFormatError(f"{field} must be finite, got {value}")
+    return float(value)
+
+
+def _require_size(value: Any, field: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise DemoFormatError(f"{field} must be a positive integer number of pixels, got {_describe(value)}")
+    return value
+
+
+def _require_point(value: Any, field: str) -> list[float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise DemoFormatError(f"{field} must be [x, y] in pixels, got {_describe(value)}")
+    return [_require_number(v, f"{field}[{i}]") for i, v in enumerate(value)]
+
+
+_JSON_NAMES = {dict: "object", list: "array", str: "string", bool: "boolean"}
+
+
+def _describe(value: Any) -> str:
+    """Short JSON rendering of a bad value for an error message."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = type(value).__name__
+    return text if len(text) <= 40 else text[:37] + "..."

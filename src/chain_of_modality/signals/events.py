@@ -2,10 +2,23 @@
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
+
+import numpy as np
+
+from chain_of_modality.errors import SignalError
+from chain_of_modality.signals.contractions import detect_contractions
+from chain_of_modality.signals.force import DEFAULT_DB_RANGE, ForceSignal, OnsetEnvelope
+from chain_of_modality.signals.onsets import detect_hits
 
 Tier = Literal["light", "medium", "firm"]
+TIERS: tuple[Tier, ...] = ("light", "medium", "firm")
+# Tier boundaries on force in [0, 1]; the same as the plan metrics' light < 34 <= medium < 67 <= firm
+# on the 0-100 force scale of skills.
+LIGHT_BELOW = 0.34
+FIRM_FROM = 0.67
 
 
 @dataclass(frozen=True)
@@ -23,3 +36,58 @@ class ForceEvent:
     end: float
     peak: float
     tier: Tier
+
+
+def tier_of(peak: float) -> Tier:
+    """Force tier of a force in [0, 1]: light < ``LIGHT_BELOW`` <= medium < ``FIRM_FROM`` <= firm."""
+    if peak < LIGHT_BELOW:
+        return "light"
+    return "medium" if peak < FIRM_FROM else "firm"
+
+
+def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
+    """The periods when force is applied, each with its peak and tier.
+
+    EMG: muscle contractions (see :func:`chain_of_modality.signals.contractions.detect_contractions`;
+    options ``min_duration_s``, ``max_dip_s``). Audio: one event per hit, from the onset to the hit's
+    loudest moment, peak by the loudness the hit added (see
+    :func:`chain_of_modality.signals.onsets.detect_hits`; option ``min_interval_s``). An audio signal
+    without ``onsets`` (e.g. synthetic) is searched for hits on its frame values, to frame precision.
+
+    Args:
+        force: the force signal.
+        **options: detector settings, named as above.
+
+    Returns:
+        Events in time order.
+
+    Raises:
+        SignalError: an option the detector for ``force.kind`` does not have, or a bad option value.
+    """
+    if force.kind == "emg":
+        detector, source = detect_contractions, (force.values, force.fps)
+    else:
+        detector, source = detect_hits, (force.onsets or _frame_onsets(force),)
+    _check_options(detector, options)
+    return [
+        ForceEvent(span.start, span.end, span.peak, tier_of(span.peak))
+        for span in detector(*source, **options)
+    ]
+
+
+def _frame_onsets(force: ForceSignal) -> OnsetEnvelope:
+    """Onset envelope from frame loudness alone: the rise of the level from one frame to the next."""
+    level_db = (force.values - 1.0) * DEFAULT_DB_RANGE
+    rise = np.concatenate([[0.0], np.maximum(np.diff(level_db), 0.0)])
+    return OnsetEnvelope(force.fps, rise, level_db, DEFAULT_DB_RANGE)
+
+
+def _check_options(detector: Any, options: dict[str, Any]) -> None:
+    """Raise unless every option is a keyword of ``detector`` with a positive finite value."""
+    known = [name for name, p in inspect.signature(detector).parameters.items() if p.kind is p.KEYWORD_ONLY]
+    for name, value in options.items():
+        if name not in known:
+            raise SignalError(f"unknown force-event option {name!r}; valid: {', '.join(known)}")
+        is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not (is_number and np.isfinite(value) and value > 0):
+            raise SignalError(f"force-event option {name} must be a positive number, got {value!r}")

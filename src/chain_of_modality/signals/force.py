@@ -7,7 +7,52 @@ from typing import Literal
 
 import numpy as np
 
+from chain_of_modality.errors import SignalError
+from chain_of_modality.signals import audio as _audio
+from chain_of_modality.signals import emg as _emg
+from chain_of_modality.signals._clock import frame_count, require_positive
+
 ForceKind = Literal["emg", "audio"]
+FORCE_KINDS: tuple[ForceKind, ...] = ("emg", "audio")
+
+# EMG without calibration: full force is the activation that only the strongest 1 % of frames
+# exceed (a robust maximum, immune to a few artefact frames) ...
+_ROBUST_MAX_PERCENTILE = 99.0
+# ... but at least this many noise floors above the floor [multiples of the floor]. A maximal grip
+# measures 20-60 floors on the Myo (8-bit); a recording with no contraction at all (rest only) then
+# stays low instead of having its own noise stretched to full force.
+_MIN_FULL_SCALE = 20.0
+# Audio: the loudest moment is force 1 and DEFAULT_DB_RANGE dB under it is force 0, linear in dB, so
+# each tier (light < 0.34 <= medium < 0.67 <= firm) is a 7 dB band: firm hits lie within 7 dB of the
+# loudest, medium ones 7-14 dB under it, light ones more than 14 dB under it. Hit sound grows steeply
+# with hit force (peak pressure ~ force**1.7 for a stick or fingertip on a drum head: Hertz contact),
+# so force 30 vs 90 is ~16 dB: a soft hit 15-20 dB under a loud one reads light, the loud one firm.
+DEFAULT_DB_RANGE = 21.0
+# Sound under this level [dBFS] is silence (force 0) whatever the clip's loudest moment, so that
+# digital silence or a muted microphone is not stretched to full force.
+_SILENCE_DBFS = -90.0
+
+
+@dataclass(frozen=True)
+class OnsetEnvelope:
+    """Sound envelopes at a hop much finer than the video frames, which hit detection needs.
+
+    Attributes:
+        rate: hops per second [Hz]; hop t is at t / rate seconds on the video clock.
+        strength: (n_hops,) spectral flux >= 0 [dB, mean rise over frequency bands].
+        level_db: (n_hops,) loudness over a 32 ms window centred on each hop, in dB relative to the
+            level that means force 1 (the clip's loudest moment).
+        db_range: dB under the loudest moment that map to force 0 (as in ``ForceSignal.values``).
+    """
+
+    rate: float
+    strength: np.ndarray
+    level_db: np.ndarray
+    db_range: float = DEFAULT_DB_RANGE
+
+    def force_of(self, level_db: np.ndarray | float) -> np.ndarray:
+        """Map loudness [dB re. the loudest moment] to force in [0, 1], as the frame values are."""
+        return np.clip(1.0 + np.asarray(level_db, dtype=np.float64) / self.db_range, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -18,13 +63,143 @@ class ForceSignal:
         values: (n_frames,) float64 in [0, 1]; frame k is at time k / fps seconds.
         fps: frame rate of the video clock [Hz].
         kind: which sensor the force comes from.
+        onsets: audio only: fine-hop onset strength and loudness for hit detection; None otherwise
+            (hits are then found on the frame values alone, less precisely).
     """
 
     values: np.ndarray
     fps: float
     kind: ForceKind
+    onsets: OnsetEnvelope | None = None
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.values, dtype=np.float64)
+        if values.ndim != 1 or len(values) == 0:
+            raise SignalError(f"ForceSignal values must be a non-empty (n_frames,) array, got {values.shape}")
+        if not np.isfinite(values).all() or values.min() < 0.0 or values.max() > 1.0:
+            raise SignalError("ForceSignal values must be finite and in [0, 1]: clip or normalise them")
+        if self.kind not in FORCE_KINDS:
+            raise SignalError(f"ForceSignal kind must be one of {FORCE_KINDS}, got {self.kind!r}")
+        object.__setattr__(self, "fps", require_positive(self.fps, "ForceSignal fps", "Hz"))
+        object.__setattr__(self, "values", values)
 
     @property
     def times(self) -> np.ndarray:
         """(n_frames,) frame times [s]."""
         return np.arange(len(self.values)) / self.fps
+
+
+def emg_force(
+    samples: np.ndarray,
+    rate: float,
+    fps: float,
+    n_frames: int | None = None,
+    scale: float | None = None,
+) -> ForceSignal:
+    """Force from raw multi-channel EMG, as in the paper, on the video's frame clock.
+
+    Per channel: high-pass (DC offset, drift and movement artefacts out), rectify, low-pass envelope,
+    divided by the channel's noise floor; then the maximum over channels (see
+    :func:`chain_of_modality.signals.emg.emg_activation`), sampled at each frame (frame k at k / fps s;
+    EMG sample 0 is at 0 s) and normalised to 0..1.
+
+    Normalisation: with ``scale`` (a calibration), force = activation / scale; without, ``scale`` is a
+    robust maximum of this recording (its 99th percentile over frames), but never less than
+    ``_MIN_FULL_SCALE`` noise floors. So without calibration the strongest contraction reads about 1
+    (firm), as the paper's normalised signal does; with calibration, tiers mean fractions of full force.
+
+    Args:
+        samples: (n_samples, n_channels) raw EMG, any unit (Myo: 8 signed-byte channels at ~200 Hz).
+        rate: EMG sample rate [Hz].
+        fps: video frame rate [Hz].
+        n_frames: the video's frame count; None for as many frames as the EMG covers.
+        scale: activation meaning full force [multiples of the noise floor], e.g.
+            :func:`emg_full_scale` of a maximum-voluntary-contraction recording of the same session.
+
+    Returns:
+        ForceSignal of kind ``"emg"``, one value per frame in [0, 1].
+
+    Raises:
+        SignalError: NaN/inf samples, wrong shape, too short, too low a rate, flat EMG, bad ``fps``,
+            ``n_frames`` or ``scale``.
+    """
+    fps = require_positive(fps, "fps", "Hz")
+    activation = _emg.emg_activation(samples, rate)
+    rate = float(rate)
+    duration_s = (len(activation) - 1) / rate
+    frames = frame_count(duration_s, fps, n_frames)
+    per_frame = np.interp(np.arange(frames) / fps, np.arange(len(activation)) / rate, activation)
+    if scale is None:
+        full = max(float(np.percentile(per_frame, _ROBUST_MAX_PERCENTILE)), _MIN_FULL_SCALE)
+    else:
+        full = require_positive(scale, "EMG scale", "noise floors")
+    return ForceSignal(np.clip(per_frame / full, 0.0, 1.0), fps, "emg")
+
+
+def emg_full_scale(samples: np.ndarray, rate: float) -> float:
+    """Calibration for :func:`emg_force`: the robust maximum activation of a recording.
+
+    Record a maximum voluntary contraction (squeeze as hard as possible for a few seconds, with rest
+    before and after) and pass the result as ``scale`` when computing the force of the demo.
+
+    Args:
+        samples: (n_samples, n_channels) raw EMG of the calibration recording.
+        rate: sample rate [Hz].
+
+    Returns:
+        Activation meaning full force [multiples of the noise floor].
+
+    Raises:
+        SignalError: as :func:`emg_force`, or the recording holds no contraction at all.
+    """
+    activation = _emg.emg_activation(samples, rate)
+    full = float(np.percentile(activation, _ROBUST_MAX_PERCENTILE))
+    if full < _MIN_FULL_SCALE:
+        raise SignalError(
+            f"calibration EMG peaks at {full:.1f} noise floors, under the {_MIN_FULL_SCALE:g} of any real "
+            "maximal contraction: record a hard squeeze with rest before and after"
+        )
+    return full
+
+
+def audio_force(
+    samples: np.ndarray,
+    rate: float,
+    fps: float,
+    n_frames: int | None = None,
+    db_range: float = DEFAULT_DB_RANGE,
+) -> ForceSignal:
+    """Force from sound: loudness per video frame, plus the onset envelopes that hit detection needs.
+
+    Loudness of frame k is the RMS over a frame-length window centred on k / fps s, in dB; the clip's
+    loudest moment maps to 1 and ``db_range`` dB under it to 0 (linear in dB between); sound under
+    ``_SILENCE_DBFS`` is 0 in any case.
+
+    Args:
+        samples: (n,) or (n, n_channels) sound, int PCM or float in [-1, 1]; sample 0 at 0 s.
+        rate: sample rate [Hz].
+        fps: video frame rate [Hz].
+        n_frames: the video's frame count; None for as many frames as the sound covers.
+        db_range: loudness range [dB] mapped onto 0..1 (default ``DEFAULT_DB_RANGE``).
+
+    Returns:
+        ForceSignal of kind ``"audio"`` with ``onsets`` set.
+
+    Raises:
+        SignalError: NaN/inf, wrong shape, empty or too short sound, bad ``rate``, ``fps``,
+            ``n_frames`` or ``db_range``.
+    """
+    fps = require_positive(fps, "fps", "Hz")
+    rate = require_positive(rate, "audio rate", "Hz")
+    db_range = require_positive(db_range, "db_range", "dB")
+    mono = _audio.as_mono(samples)
+    strength, onset_rate = _audio.onset_strength(mono, rate)
+    frames = frame_count((len(mono) - 1) / rate, fps, n_frames)
+    frame_db = _audio.window_level_db(mono, rate, np.arange(frames) / fps, 1.0 / fps)
+    hop_db = _audio.window_level_db(
+        mono, rate, np.arange(len(strength)) / onset_rate, _audio.HIT_LEVEL_WINDOW_S
+    )
+    loudest = max(float(frame_db.max()), float(hop_db.max()))
+    reference = max(loudest, _SILENCE_DBFS + db_range)
+    onsets = OnsetEnvelope(onset_rate, strength, hop_db - reference, db_range)
+    return ForceSignal(onsets.force_of(frame_db - reference), fps, "audio", onsets)

@@ -1,0 +1,227 @@
+"""The ``com`` command: parses options, calls library functions, prints results.
+
+Every user error (a `ChainOfModalityError`) becomes one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from chain_of_modality import __version__
+from chain_of_modality.errors import ChainOfModalityError
+
+app = typer.Typer(
+    name="com",
+    help="Chain-of-Modality: learn robot manipulation programs from ONE multimodal human demonstration.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+_out = Console(highlight=False)
+_err = Console(stderr=True, highlight=False)
+
+_AUDIO_SUFFIXES = {".wav", ".flac", ".mp3", ".ogg", ".m4a", ".aac", ".mp4", ".mov", ".mkv", ".webm", ".avi"}
+
+
+class ForceKind(StrEnum):
+    """Which sensor a raw force recording comes from."""
+
+    auto = "auto"
+    emg = "emg"
+    audio = "audio"
+
+
+def _version(value: bool) -> None:
+    if value:
+        _out.print(f"chain-of-modality {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Chain-of-Modality: learn robot manipulation programs from ONE multimodal human demonstration."""
+
+
+@app.command()
+def inspect(
+    demo: Annotated[Path, typer.Argument(help="Demo folder (demo.json, video.mp4, emg.csv|audio.wav, ...).")],
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a timeline picture (frames, force, fingertips).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of text.")] = False,
+) -> None:
+    """Show what a demo holds: duration, fps, modalities, sample rates, gaps, and validation problems."""
+    from chain_of_modality.demo.summary import summarize_demo
+
+    summary = summarize_demo(demo)
+    if as_json:
+        print(json.dumps(summary.to_json()))
+    else:
+        for line in summary.lines():
+            _out.print(line)
+    if plot is not None:
+        from chain_of_modality.demo.folder import load_demo
+        from chain_of_modality.viz.timeline import plot_demo_timeline
+
+        with load_demo(demo) as loaded:
+            plot_demo_timeline(loaded, plot)
+        _err.print(f"wrote {plot}")
+
+
+@app.command()
+def force(
+    files: Annotated[
+        list[Path], typer.Argument(help="Raw recordings: EMG CSV/TXT or audio (wav, flac, video).")
+    ],
+    kind: Annotated[
+        ForceKind, typer.Option("--kind", help="Sensor kind; auto decides by file extension.")
+    ] = ForceKind.auto,
+    channels: Annotated[
+        int | None, typer.Option("--channels", min=1, help="EMG: number of leading channel columns.")
+    ] = None,
+    rate: Annotated[
+        float | None,
+        typer.Option("--rate", min=1.0, help="EMG: sample rate [Hz] when there is no time column."),
+    ] = None,
+    fps: Annotated[float, typer.Option("--fps", min=1.0, help="Frame rate of the force signal [Hz].")] = 30.0,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object a line per file.")] = False,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Draw the force signals and events (PNG).")
+    ] = None,
+) -> None:
+    """Compute the force signal and its force events for one or more raw recordings."""
+    from chain_of_modality.signals.events import detect_force_events
+
+    results = []
+    for path in files:
+        file_kind = kind.value
+        if file_kind == "auto":
+            file_kind = "audio" if path.suffix.lower() in _AUDIO_SUFFIXES else "emg"
+        signal = _force_of_file(path, file_kind, fps=fps, channels=channels, rate=rate)
+        events = detect_force_events(signal)
+        results.append((path, signal, events))
+        if as_json:
+            print(
+                json.dumps(
+                    {
+                        "file": str(path),
+                        "fps": signal.fps,
+                        "n_frames": len(signal.values),
+                        "events": [
+                            {
+                                "start": round(e.start, 3),
+                                "end": round(e.end, 3),
+                                "peak": round(e.peak, 3),
+                                "tier": e.tier,
+                            }
+                            for e in events
+                        ],
+                    }
+                )
+            )
+        else:
+            duration = len(signal.values) / signal.fps
+            _out.print(f"[bold]{path}[/bold]: {file_kind}, {duration:.1f} s, {len(events)} force events")
+            for i, e in enumerate(events, 1):
+                _out.print(f"  {i:2d}. {e.start:7.2f}-{e.end:7.2f} s  peak {e.peak:.2f}  {e.tier}")
+    if plot is not None:
+        from chain_of_modality.viz.timeline import plot_force_signals
+
+        plot_force_signals([(str(p), s, ev) for p, s, ev in results], plot)
+        _err.print(f"wrote {plot}")
+
+
+@app.command()
+def hands(
+    path: Annotated[Path, typer.Argument(help="A demo folder, a video file or a single image.")],
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print hands.json to stdout instead of writing it.")
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option("-o", "--out", help="Write hands.json here (default: into the demo folder)."),
+    ] = None,
+    mirrored: Annotated[
+        bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")
+    ] = False,
+) -> None:
+    """Track the thumb tip and middle fingertip of each hand with MediaPipe Hands."""
+    from chain_of_modality.hands.pipeline import track_any
+
+    tracks, default_out = track_any(path, mirrored=mirrored, progress_console=_err)
+    if as_json:
+        print(json.dumps(tracks.to_json()))
+        return
+    from chain_of_modality.hands.tracks import save_hands_json
+
+    target = out or default_out
+    if target is None:
+        raise typer.BadParameter("a video or image has no demo folder to write into: give --out or --json")
+    save_hands_json(tracks, target)
+    seen = [int((~_isnan_rows(tracks, i)).sum()) for i in range(2)]
+    _out.print(f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}")
+
+
+def _isnan_rows(tracks, hand_index: int):
+    import numpy as np
+
+    return np.isnan(tracks.points[:, hand_index, 0, 0])
+
+
+def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):
+    """Read one raw recording and compute its force signal on a clock of ``fps`` frames a second."""
+    if kind == "emg":
+        from chain_of_modality.demo.emg import read_emg_csv
+        from chain_of_modality.signals.force import emg_force
+
+        emg = read_emg_csv(path, channels=channels, rate=rate)
+        return emg_force(emg.samples, emg.rate, fps)
+    from chain_of_modality.demo.audio import read_audio
+    from chain_of_modality.signals.force import audio_force
+
+    audio = read_audio(path)
+    return audio_force(audio.samples, audio.rate, fps)
+
+
+def main() -> None:
+    """Entry point of the ``com`` script: user errors become one line and exit code 2."""
+    warnings.simplefilter("default")
+    warnings.showwarning = _show_warning
+    try:
+        app(standalone_mode=False)
+    except ChainOfModalityError as error:
+        _err.print(f"error: {error}", markup=False, soft_wrap=True)
+        sys.exit(2)
+    except typer.Exit as done:
+        sys.exit(done.exit_code)
+    except typer.Abort:
+        _err.print("aborted")
+        sys.exit(130)
+    except Exception as error:  # click's usage errors
+        import click
+
+        if isinstance(error, click.ClickException):
+            error.show()
+            sys.exit(2)
+        raise
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings are one line on stderr, without the source location noise."""
+    _err.print(f"warning: {message}", markup=False, soft_wrap=True)
+
+
+if __name__ == "__main__":
+    main()

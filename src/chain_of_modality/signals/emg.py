@@ -1,0 +1,119 @@
+"""Surface-EMG processing: per-channel linear envelope and its rise above each channel's noise floor."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from chain_of_modality.errors import SignalError
+from chain_of_modality.signals._clock import require_finite, require_positive
+
+# High-pass corner [Hz] before rectifying (SENIAM / De Luca 2010 recommend 10-20 Hz for surface
+# EMG): removes each channel's DC offset, electrode drift and movement artefacts, which all lie
+# below it, while the motor-unit potentials (20-500 Hz) pass.
+_HIGHPASS_HZ = 20.0
+# Low-pass corner [Hz] of the linear envelope: muscle force follows EMG like a low-pass of a few Hz
+# (the twitch dynamics), so this keeps what force does and smooths the stochastic EMG carrier.
+_ENVELOPE_LOWPASS_HZ = 4.0
+# Electrode pops and cable knocks are spikes of one or a few samples, far above the EMG: a running
+# median of the rectified signal over this span [s] removes them, while it only rescales the dense
+# EMG carrier (uniformly, so the ratio to the noise floor below is unchanged).
+_SPIKE_SPAN_S = 0.025
+# Butterworth order of each filter; run forward and backward (zero phase, so onsets are not delayed).
+_FILTER_ORDER = 2
+# The lowest rate [Hz] at which the high-pass is meaningful (its corner well under Nyquist).
+_MIN_RATE_HZ = 2.5 * _HIGHPASS_HZ
+# Shortest recording [s]: the envelope and its noise floor need a few of the low-pass's time constants.
+_MIN_DURATION_S = 1.0
+# A channel's noise floor is this low percentile of its envelope: the level when the muscle under
+# the electrode is quiet. It needs only 5 % of the recording at rest, anywhere in it.
+_FLOOR_PERCENTILE = 5.0
+# A channel's floor is at least this share of the median channel floor, so that a dead or
+# extremely quiet electrode cannot turn its quantisation steps into huge ratios, and at least this
+# share of the largest envelope (60 dB, more than any surface EMG spans).
+_MIN_FLOOR_SHARE = 0.1
+_MIN_FLOOR_OF_MAX = 1e-3
+
+
+def emg_envelope(samples: np.ndarray, rate: float) -> np.ndarray:
+    """Linear envelope of each EMG channel: high-passed, rectified, despiked, low-passed (zero phase).
+
+    Args:
+        samples: (n_samples, n_channels) raw EMG in any unit (Myo: signed bytes), sample i at i / rate s.
+        rate: sample rate [Hz], at least ``_MIN_RATE_HZ``.
+
+    Returns:
+        (n_samples, n_channels) float64 envelope >= 0, in the unit of ``samples``.
+
+    Raises:
+        SignalError: wrong shape, too few samples, NaN/infinite samples, too low a rate, or every
+            channel flat.
+    """
+    from scipy import ndimage, signal
+
+    raw = _checked_samples(samples, rate)
+    highpass = signal.butter(_FILTER_ORDER, _HIGHPASS_HZ, btype="highpass", fs=rate, output="sos")
+    lowpass = signal.butter(_FILTER_ORDER, _ENVELOPE_LOWPASS_HZ, btype="lowpass", fs=rate, output="sos")
+    rectified = np.abs(signal.sosfiltfilt(highpass, raw, axis=0))
+    span = 2 * int(round(_SPIKE_SPAN_S * rate / 2)) + 1
+    rectified = ndimage.median_filter(rectified, size=(span, 1), mode="nearest")
+    envelope = np.maximum(signal.sosfiltfilt(lowpass, rectified, axis=0), 0.0)
+    if not envelope.any():
+        raise SignalError("EMG is flat on every channel (no activity at all): check the sensor and its file")
+    return envelope
+
+
+def emg_activation(samples: np.ndarray, rate: float) -> np.ndarray:
+    """Muscle activation per sample: the largest rise of any channel's envelope over its noise floor.
+
+    Each channel's envelope is divided by that channel's noise floor (a low percentile of it), so the
+    activation is a signal-to-noise ratio: 0 at rest, 10 when some channel is ten floors above its
+    floor. This makes it independent of electrode gain, skin contact and the person, and keeps a
+    channel that is busy at rest (a muscle holding the resting posture, which relaxes in a grip) from
+    masking the muscles that do the work, as a plain maximum over raw envelopes would.
+
+    Args:
+        samples: (n_samples, n_channels) raw EMG, sample i at i / rate s.
+        rate: sample rate [Hz].
+
+    Returns:
+        (n_samples,) float64 activation >= 0 [multiples of the noise floor], max over channels.
+
+    Raises:
+        SignalError: as :func:`emg_envelope`.
+    """
+    envelope = emg_envelope(samples, rate)
+    floors = np.percentile(envelope, _FLOOR_PERCENTILE, axis=0)
+    floors = np.maximum(floors, _MIN_FLOOR_SHARE * np.median(floors))
+    floors = np.maximum(floors, _MIN_FLOOR_OF_MAX * envelope.max())
+    return np.maximum(envelope / floors - 1.0, 0.0).max(axis=1)
+
+
+def _checked_samples(samples: np.ndarray, rate: float) -> np.ndarray:
+    """``samples`` as a float64 (n_samples, n_channels) array after checking shape, values and rate."""
+    rate = require_positive(rate, "EMG rate", "Hz")
+    try:
+        raw = np.asarray(samples, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SignalError("EMG samples must be numbers in an (n_samples, n_channels) array") from None
+    if raw.ndim != 2 or raw.shape[1] < 1:
+        raise SignalError(
+            f"EMG samples must be a 2-D array (n_samples, n_channels), got shape {raw.shape}; "
+            "a single channel is samples[:, None]"
+        )
+    if raw.shape[1] > raw.shape[0]:
+        raise SignalError(
+            f"EMG samples of shape {raw.shape} have more channels than samples: pass (n_samples, "
+            "n_channels), e.g. samples.T"
+        )
+    if rate < _MIN_RATE_HZ:
+        raise SignalError(
+            f"EMG rate {rate:g} Hz is too low for surface EMG (needs >= {_MIN_RATE_HZ:g} Hz; Myo: 200 Hz)"
+        )
+    duration_s = raw.shape[0] / rate
+    if duration_s < _MIN_DURATION_S:
+        raise SignalError(
+            f"EMG is too short: {raw.shape[0]} samples at {rate:g} Hz = {duration_s:.2f} s, "
+            f"needs >= {_MIN_DURATION_S:g} s"
+        )
+    require_finite(raw, "EMG")
+    return raw
