@@ -25,8 +25,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-_out = Console(highlight=False)
-_err = Console(stderr=True, highlight=False)
+_out = Console(highlight=False, soft_wrap=True)
+_err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 _AUDIO_SUFFIXES = {".wav", ".flac", ".mp3", ".ogg", ".m4a", ".aac", ".mp4", ".mov", ".mkv", ".webm", ".avi"}
 
@@ -70,7 +70,10 @@ def inspect(
         print(json.dumps(summary.to_json()))
     else:
         for line in summary.lines():
-            _out.print(line)
+            _out.print(line, markup=False)
+    if summary.problems:
+        more = f" (and {len(summary.problems) - 1} more)" if len(summary.problems) > 1 else ""
+        raise ChainOfModalityError(f"{demo} is not usable: {summary.problems[0]}{more}")
     if plot is not None:
         from chain_of_modality.demo.folder import load_demo
         from chain_of_modality.viz.timeline import plot_demo_timeline
@@ -156,28 +159,32 @@ def hands(
     mirrored: Annotated[
         bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")
     ] = False,
+    stride: Annotated[
+        int,
+        typer.Option(
+            "--stride",
+            min=1,
+            max=8,
+            help="Track every N-th frame and interpolate between (faster on 60 fps video).",
+        ),
+    ] = 1,
 ) -> None:
     """Track the thumb tip and middle fingertip of each hand with MediaPipe Hands."""
     from chain_of_modality.hands.pipeline import track_any
+    from chain_of_modality.hands.tracks import save_hands_json
 
-    tracks, default_out = track_any(path, mirrored=mirrored, progress_console=_err)
+    if not (as_json or out or path.is_dir()):
+        raise ChainOfModalityError(
+            f"{path}: a video or image has no demo folder to write into; give --out or --json"
+        )
+    tracks, demo_hands = track_any(path, mirrored=mirrored, stride=stride, progress_console=_err)
     if as_json:
         print(json.dumps(tracks.to_json()))
         return
-    from chain_of_modality.hands.tracks import save_hands_json
-
-    target = out or default_out
-    if target is None:
-        raise typer.BadParameter("a video or image has no demo folder to write into: give --out or --json")
+    target = out or demo_hands
     save_hands_json(tracks, target)
-    seen = [int((~_isnan_rows(tracks, i)).sum()) for i in range(2)]
+    seen = tracks.seen.sum(axis=0)
     _out.print(f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}")
-
-
-def _isnan_rows(tracks, hand_index: int):
-    import numpy as np
-
-    return np.isnan(tracks.points[:, hand_index, 0, 0])
 
 
 def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):
@@ -202,25 +209,21 @@ def main() -> None:
     try:
         app(standalone_mode=False)
     except ChainOfModalityError as error:
-        _err.print(f"error: {error}", markup=False, soft_wrap=True)
+        _err.print(f"error: {error}", markup=False)
         sys.exit(2)
     except typer.Exit as done:
         sys.exit(done.exit_code)
     except typer.Abort:
         _err.print("aborted")
         sys.exit(130)
-    except Exception as error:  # click's usage errors
-        import click
-
-        if isinstance(error, click.ClickException):
-            error.show()
-            sys.exit(2)
-        raise
+    except typer.TyperException as error:  # usage errors: bad options, missing arguments
+        error.show()
+        sys.exit(getattr(error, "exit_code", 2))
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Warnings are one line on stderr, without the source location noise."""
-    _err.print(f"warning: {message}", markup=False, soft_wrap=True)
+    _err.print(f"warning: {message}", markup=False)
 
 
 if __name__ == "__main__":

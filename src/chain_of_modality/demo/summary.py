@@ -12,6 +12,7 @@ import numpy as np
 from chain_of_modality.demo.folder import MultimodalDemo, inspect_demo
 from chain_of_modality.demo.manifest import PLAN_FILE, SYNTH_FILE
 from chain_of_modality.hands.tracks import HANDS
+from chain_of_modality.signals.events import TIERS, detect_force_events
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,15 @@ class HandsSummary:
 
 
 @dataclass(frozen=True)
+class ForceSummary:
+    """The force signal's events: how many of each tier, and their spans [s]."""
+
+    kind: str
+    tiers: dict[str, int]
+    spans: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
 class DemoSummary:
     """Everything ``com inspect`` reports; fields are None where that part could not be read.
 
@@ -61,6 +71,7 @@ class DemoSummary:
         emg: the EMG recording, if loaded.
         audio: the sound, if loaded.
         hands: the fingertip tracks, if loaded.
+        force: the force events, if there is a force recording.
         mask_names: objects with masks (synthetic demos).
         has_plan: a ground-truth ``plan.json`` is present (for evaluation only).
         has_synth: a ``synth.json`` is present (a synthetic demo).
@@ -78,6 +89,7 @@ class DemoSummary:
     emg: EmgSummary | None = None
     audio: AudioSummary | None = None
     hands: HandsSummary | None = None
+    force: ForceSummary | None = None
     mask_names: tuple[str, ...] = ()
     has_plan: bool = False
     has_synth: bool = False
@@ -113,6 +125,12 @@ class DemoSummary:
         if self.audio is not None:
             lines.append(
                 f"  audio: {self.audio.duration:.2f} s at {self.audio.rate:g} Hz from {self.audio.source}"
+            )
+        if self.force is not None:
+            tiers = ", ".join(f"{count} {tier}" for tier, count in self.force.tiers.items() if count)
+            lines.append(
+                f"  force ({self.force.kind}): {len(self.force.spans)} force events"
+                + (f" ({tiers})" if tiers else "")
             )
         if self.hands is not None:
             for side, seen, gap in zip(HANDS, self.hands.seen_fraction, self.hands.longest_gap, strict=True):
@@ -158,8 +176,18 @@ def summarize_demo(path: str | Path) -> DemoSummary:
             emg=_emg_summary(demo),
             audio=_audio_summary(demo),
             hands=_hands_summary(demo),
+            force=_force_summary(demo),
             mask_names=demo.masks.names if demo.masks is not None else (),
         )
+
+
+def _force_summary(demo: MultimodalDemo) -> ForceSummary | None:
+    signal = demo.force()
+    if signal is None:
+        return None
+    events = detect_force_events(signal)
+    tiers = {tier: sum(e.tier == tier for e in events) for tier in TIERS}
+    return ForceSummary(signal.kind, tiers, tuple((round(e.start, 3), round(e.end, 3)) for e in events))
 
 
 def _emg_summary(demo: MultimodalDemo) -> EmgSummary | None:

@@ -1,0 +1,138 @@
+"""The ``com`` command as a user runs it: a real subprocess, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import CORRUPTIONS, DATA
+
+FIST = DATA / "myo-emg" / "12345-1" / "7.txt"
+PHOTO = DATA / "hand-photos" / "two-hands-gestures.jpg"
+
+
+def com(*args: str | Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "chain_of_modality.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def assert_user_error(result: subprocess.CompletedProcess, *fragments: str) -> None:
+    """Exit 2, one line on stderr that starts with ``error:``, no traceback."""
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip() and not line.startswith("warning:")]
+    assert len(lines) == 1, result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("command", [[], ["inspect"], ["force"], ["hands"]])
+def test_every_command_explains_itself(command):
+    result = com(*command, "--help")
+    assert result.returncode == 0
+    assert "Usage" in result.stdout
+    assert len(result.stdout) > 200
+
+
+def test_force_json_gives_one_object_a_file_with_the_six_fists(tmp_path):
+    other = DATA / "myo-emg" / "44444-1" / "7.txt"
+    result = com("force", FIST, other, "--rate", "200", "--channels", "8", "--json", "--fps", "25")
+    assert result.returncode == 0, result.stderr
+    objects = [json.loads(line) for line in result.stdout.splitlines()]
+    assert [o["file"] for o in objects] == [str(FIST), str(other)]
+    for o in objects:
+        assert o["fps"] == 25.0
+        assert 59 * 25 < o["n_frames"] < 61 * 25
+        assert len(o["events"]) == 6
+        for event in o["events"]:
+            assert set(event) == {"start", "end", "peak", "tier"}
+            assert 0.0 <= event["peak"] <= 1.0 and event["start"] <= event["end"]
+        starts = [e["start"] for e in o["events"]]
+        assert starts == sorted(starts)
+
+
+def test_force_plot_and_text_output(tmp_path):
+    plot = tmp_path / "out" / "force.png"
+    drums = sorted((DATA / "drums").glob("*.wav"))[0]
+    result = com("force", FIST, drums, "--rate", "200", "--channels", "8", "--plot", plot)
+    assert result.returncode == 0, result.stderr
+    assert f"{FIST}: emg" in result.stdout and f"{drums}: audio" in result.stdout
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("content", "fragment"),
+    [(None, "no such file"), (b"", "empty"), (b"a,b,c\nx,y,z\nu,v,w\n", "numeric")],
+)
+def test_force_on_a_bad_file_is_one_line_and_exit_2(tmp_path, content, fragment):
+    path = tmp_path / "bad.csv"
+    if content is not None:
+        path.write_bytes(content)
+    assert_user_error(com("force", path), "bad.csv")
+    assert fragment in com("force", path).stderr.lower()
+
+
+def test_force_on_a_video_without_sound_says_so(make_demo):
+    spec = make_demo(emg=False)
+    assert_user_error(com("force", spec.path / "video.mp4"), "video.mp4")
+
+
+def test_inspect_describes_a_demo_and_draws_its_timeline(make_demo, tmp_path):
+    spec = make_demo(fps=30.0, n_frames=90, size=(96, 64), hands=True, audio="wav")
+    plot = tmp_path / "timeline.png"
+    result = com("inspect", spec.path, "--plot", plot)
+    assert result.returncode == 0, result.stderr
+    assert "3.00 s" in result.stdout and "30 fps" in result.stdout
+    assert "emg" in result.stdout and "200 Hz" in result.stdout
+    assert "force (emg): 2 force events" in result.stdout
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    summary = json.loads(com("inspect", spec.path, "--json").stdout.splitlines()[-1])
+    assert summary["n_frames"] == 90 and summary["fps"] == 30.0
+    assert set(summary["modalities"]) >= {"image", "force", "hand"}
+    assert summary["problems"] == []
+
+
+@pytest.mark.parametrize("corruption", CORRUPTIONS)
+def test_inspect_of_a_broken_demo_is_one_line_and_exit_2(make_demo, corruption):
+    spec = make_demo(corrupt=corruption)
+    result = com("inspect", spec.path)
+    assert_user_error(result)
+
+
+def test_hands_of_a_photo_finds_both_hands(tmp_path):
+    result = com("hands", PHOTO, "--json")
+    assert result.returncode == 0, result.stderr
+    document = json.loads(result.stdout)
+    assert (document["width"], document["height"]) == (848, 565)
+    (frame,) = document["frames"]
+    for side in ("left", "right"):
+        hand = frame["hands"][side]
+        assert hand is not None, side
+        for tip in ("thumb_tip", "middle_tip"):
+            x, y = hand[tip]
+            assert 0 <= x < 848 and 0 <= y < 565
+    out = tmp_path / "photo-hands.json"
+    assert com("hands", PHOTO, "-o", out).returncode == 0
+    assert json.loads(out.read_text())["frames"] == document["frames"]
+
+
+def test_hands_of_a_loose_video_needs_somewhere_to_write(make_demo):
+    spec = make_demo(emg=False)
+    assert_user_error(com("hands", spec.path / "video.mp4"), "--out")
+
+
+def test_hands_writes_into_a_demo_folder(make_demo):
+    spec = make_demo(n_frames=15, size=(96, 64))
+    result = com("hands", spec.path)
+    assert result.returncode == 0, result.stderr
+    document = json.loads((spec.path / "hands.json").read_text())
+    assert len(document["frames"]) == 15
+    assert document["fps"] == 30.0
