@@ -72,8 +72,8 @@ def inspect(
         for line in summary.lines():
             _out.print(line, markup=False)
     if summary.problems:
-        more = f" (and {len(summary.problems) - 1} more)" if len(summary.problems) > 1 else ""
-        raise ChainOfModalityError(f"{demo} is not usable: {summary.problems[0]}{more}")
+        more = f" (and {len(summary.problems) - 1} more problems)" if len(summary.problems) > 1 else ""
+        raise ChainOfModalityError(f"{summary.problems[0]}{more}")
     if plot is not None:
         from chain_of_modality.demo.folder import load_demo
         from chain_of_modality.viz.timeline import plot_demo_timeline
