@@ -1,0 +1,123 @@
+"""OpenAI chat completions, and every OpenAI-compatible server (vLLM, Ollama, LM Studio, ...).
+
+Wire format (``POST {base_url}/chat/completions``): the system message first, then the turns;
+a message of one text part is sent as a plain string (what every compatible server accepts),
+others as content parts, images as ``{"type": "image_url", "image_url": {"url":
+"data:image/png;base64,..."}}``. The output limit goes out as ``max_completion_tokens`` to the
+official API (which requires it for reasoning models) and as ``max_tokens`` to other servers
+(the name all of them know). A reply is read from ``choices[0].message.content``; ``refusal`` or
+``finish_reason == "content_filter"`` is a refusal; usage from ``prompt_tokens`` and
+``completion_tokens``. The SDK's own retries are off (``max_retries=0``): the base class retries.
+"""
+
+from __future__ import annotations
+
+import base64
+from typing import Any
+
+import openai
+
+from chain_of_modality.vlm.base import (
+    DEFAULT_TIMEOUT_S,
+    FINISH_LENGTH,
+    FINISH_REFUSAL,
+    FINISH_STOP,
+    Reply,
+    RetryableFailure,
+    VLMBackend,
+    http_failure,
+    parse_retry_after,
+    redact,
+)
+from chain_of_modality.vlm.messages import ImagePart, Message, TextPart
+
+OFFICIAL_BASE_URL = "https://api.openai.com/v1"
+_FINISH_REASONS = {"stop": FINISH_STOP, "length": FINISH_LENGTH, "content_filter": FINISH_REFUSAL}
+
+
+class OpenAIBackend(VLMBackend):
+    """``openai:MODEL``: the official ``openai`` SDK, against the OpenAI API or a compatible server.
+
+    Args:
+        model: the model name the server knows (``gpt-4o``, ``Qwen/Qwen2.5-VL-7B-Instruct``).
+        api_key: the key (the CLI reads ``OPENAI_API_KEY``); never stored anywhere else.
+        base_url: an OpenAI-compatible server (``http://localhost:8000/v1``), or None for OpenAI.
+        timeout_s: time limit of one attempt [s].
+        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
+    """
+
+    kind = "openai"
+    key_env = "OPENAI_API_KEY"
+
+    def __init__(
+        self,
+        model: str,
+        *,
+        api_key: str,
+        base_url: str | None = None,
+        timeout_s: float = DEFAULT_TIMEOUT_S,
+        **options: Any,
+    ) -> None:
+        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
+        self._secret = api_key
+        self._timeout_s = timeout_s
+        self._client = openai.OpenAI(
+            api_key=api_key, base_url=base_url or OFFICIAL_BASE_URL, timeout=timeout_s, max_retries=0
+        )
+
+    def _complete(
+        self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None
+    ) -> Reply:
+        limit = {"max_tokens" if self.endpoint else "max_completion_tokens": max_tokens}
+        extra = {} if seed is None else {"seed": seed}
+        try:
+            completion = self._client.chat.completions.create(
+                model=self.model,
+                messages=[_message(message) for message in messages],
+                temperature=temperature,
+                **limit,
+                **extra,
+            )
+        except openai.APITimeoutError:
+            raise RetryableFailure(f"time-out after {self._timeout_s:g} s") from None
+        except openai.APIConnectionError as error:
+            cause = redact(str(error.__cause__ or error), self._secret)
+            raise RetryableFailure(f"no connection to {self._client.base_url}: {cause}") from None
+        except openai.APIStatusError as error:
+            body = error.body if isinstance(error.body, dict) else {}
+            raise http_failure(
+                self,
+                error.status_code,
+                str(body.get("message") or error.message),
+                retry_after_s=parse_retry_after(error.response.headers),
+                secret=self._secret,
+            ) from None
+        # Compatible servers leave out fields the official API always sends: read defensively.
+        usage = getattr(completion, "usage", None)
+        tokens_in = getattr(usage, "prompt_tokens", None) or 0
+        tokens_out = getattr(usage, "completion_tokens", None) or 0
+        answered_by = getattr(completion, "model", None) or self.model
+        choices = getattr(completion, "choices", None)
+        if not choices:
+            return Reply("", answered_by, tokens_in, tokens_out, finish_reason="no choices")
+        choice = choices[0]
+        if choice.message.refusal:
+            text, finish = choice.message.refusal, FINISH_REFUSAL
+        else:
+            text = choice.message.content or ""
+            finish = _FINISH_REASONS.get(choice.finish_reason, str(choice.finish_reason))
+        return Reply(text, answered_by, tokens_in, tokens_out, finish_reason=finish)
+
+
+def _message(message: Message) -> dict[str, Any]:
+    """One chat message in the OpenAI format."""
+    if len(message.parts) == 1 and isinstance(message.parts[0], TextPart):
+        return {"role": message.role, "content": message.parts[0].text}
+    return {"role": message.role, "content": [_part(part) for part in message.parts]}
+
+
+def _part(part: TextPart | ImagePart) -> dict[str, Any]:
+    if isinstance(part, TextPart):
+        return {"type": "text", "text": part.text}
+    url = f"data:{part.mime};base64,{base64.b64encode(part.data).decode('ascii')}"
+    return {"type": "image_url", "image_url": {"url": url}}
