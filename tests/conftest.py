@@ -8,6 +8,11 @@ of the readers do not depend on the writer. Every frame carries its own index as
 
 from __future__ import annotations
 
+import os
+
+# MuJoCo picks its OpenGL backend when first imported: headless EGL (Mesa) unless the user chose one.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import json
 from dataclasses import dataclass
 from pathlib import Path

@@ -6,6 +6,7 @@ Every user error (a `ChainOfModalityError`) becomes one line on stderr and exit 
 from __future__ import annotations
 
 import json
+import os
 import sys
 import warnings
 from enum import StrEnum
@@ -187,6 +188,131 @@ def hands(
     _out.print(f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}")
 
 
+class Noise(StrEnum):
+    """Sensor noise level of synthetic demos."""
+
+    low = "low"
+    medium = "medium"
+    high = "high"
+
+
+class ForceModality(StrEnum):
+    """The force sensor of a synthetic demo."""
+
+    emg = "emg"
+    audio = "audio"
+
+
+@app.command()
+def synth(
+    task: Annotated[str | None, typer.Argument(help="Task to demonstrate (see --list).")] = None,
+    out_dir: Annotated[
+        Path | None, typer.Argument(help="Folder for the demos TASK-0000, TASK-0001, ...")
+    ] = None,
+    n: Annotated[int, typer.Option("--n", min=1, help="Number of demos.")] = 1,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the first demo; demo i uses seed + i.")] = 0,
+    fps: Annotated[int, typer.Option("--fps", help="Video frame rate: 30 or 60.")] = 30,
+    duration_scale: Annotated[
+        float, typer.Option("--duration-scale", help="Slow the person down (> 1) or speed them up (< 1).")
+    ] = 1.0,
+    noise: Annotated[Noise, typer.Option("--noise", help="Noise of every sensor.")] = Noise.medium,
+    force_modality: Annotated[
+        ForceModality | None,
+        typer.Option(
+            "--force-modality", help="Force sensor: emg or audio (default: the task's, as in the paper)."
+        ),
+    ] = None,
+    twists: Annotated[int | None, typer.Option("--twists", help="open_bottle: number of twists 1-5.")] = None,
+    bottle: Annotated[
+        int | None, typer.Option("--bottle", help="open_bottle: bottle type 0-6 (1-6 unseen).")
+    ] = None,
+    unseen: Annotated[
+        bool, typer.Option("--unseen", help="open_bottle: draw an unseen bottle type.")
+    ] = False,
+    holding_arm: Annotated[
+        str | None, typer.Option("--holding-arm", help="open_bottle: arm holding the bottle.")
+    ] = None,
+    beat: Annotated[
+        str | None, typer.Option("--beat", help="play_drum: L (loud) and S (soft) hits, e.g. LSSL.")
+    ] = None,
+    hands: Annotated[str | None, typer.Option("--hands", help="play_drum: right, left or both.")] = None,
+    cubes: Annotated[int | None, typer.Option("--cubes", help="press_cube: number of cubes 2-4.")] = None,
+    marker: Annotated[
+        str | None, typer.Option("--marker", help="wipe_board: ink colour, red or blue.")
+    ] = None,
+    shape: Annotated[str | None, typer.Option("--shape", help="wipe_board: shape of the drawing.")] = None,
+    arm: Annotated[
+        str | None, typer.Option("--arm", help="insert_plug, press_cube, wipe_board: acting arm.")
+    ] = None,
+    list_tasks: Annotated[
+        bool, typer.Option("--list", help="List the tasks and their variation options.")
+    ] = False,
+) -> None:
+    """Generate synthetic multimodal human demonstrations of a task (video, EMG or sound, hands, masks)."""
+    from chain_of_modality.synth.generate import SynthOptions, demo_folder_name, generate_demo
+    from chain_of_modality.tasks import TASKS, get_task
+
+    if list_tasks:
+        for registered in TASKS.values():
+            tags = ", ".join(sorted(registered.tags))
+            _out.print(f"[bold]{registered.name}[/bold] ({tags}; force from {registered.force_modality})")
+            _out.print(f"  {registered.summary}", markup=False)
+            for override in registered.overrides:
+                flag = "--" + override.name.replace("_", "-")
+                _out.print(f"  {flag:<16}{override.help}", markup=False)
+        _out.print("every task: --n, --seed, --fps 30|60, --duration-scale, --noise low|medium|high,")
+        _out.print("            --force-modality emg|audio")
+        return
+    if task is None or out_dir is None:
+        raise ChainOfModalityError("give a TASK and an OUT_DIR (com synth --list shows the tasks)")
+    chosen = get_task(task)
+    given = {
+        "twists": twists,
+        "bottle": bottle,
+        "unseen": unseen or None,
+        "holding_arm": holding_arm,
+        "beat": beat,
+        "hands": hands,
+        "cubes": cubes,
+        "marker": marker,
+        "shape": shape,
+        "arm": arm,
+    }
+    overrides = {name: value for name, value in given.items() if value is not None}
+    valid = {override.name for override in chosen.overrides}
+    for name in overrides:
+        if name not in valid:
+            options = ", ".join("--" + v.replace("_", "-") for v in sorted(valid)) or "none"
+            raise ChainOfModalityError(
+                f"--{name.replace('_', '-')} does not apply to {task}; its options: {options}"
+            )
+    options = SynthOptions(
+        fps=float(fps),
+        noise=noise.value,
+        force_modality=force_modality.value if force_modality else None,
+        duration_scale=duration_scale,
+        overrides=overrides,
+    )
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=_err, transient=True) as bar:
+        demos = bar.add_task(f"{task}: demos", total=n)
+        frames = bar.add_task("frames", total=None)
+        for index in range(n):
+            path = out_dir / demo_folder_name(task, index)
+            bar.update(frames, completed=0, description=f"rendering {path.name}")
+            generate_demo(
+                task,
+                path,
+                seed=seed + index,
+                options=options,
+                progress=lambda done, total: bar.update(frames, completed=done, total=total),
+            )
+            bar.advance(demos)
+            _out.print(f"wrote {path}")
+
+
 def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):
     """Read one raw recording and compute its force signal on a clock of ``fps`` frames a second."""
     if kind == "emg":
@@ -204,6 +330,8 @@ def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, r
 
 def main() -> None:
     """Entry point of the ``com`` script: user errors become one line and exit code 2."""
+    # MuJoCo picks its OpenGL backend when first imported: headless EGL (Mesa) unless the user chose one.
+    os.environ.setdefault("MUJOCO_GL", "egl")
     warnings.simplefilter("default")
     warnings.showwarning = _show_warning
     try:

@@ -23,7 +23,7 @@ import os
 import shutil
 import uuid
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -171,6 +171,9 @@ class DemoParts:
             consumed once while encoding.
         fps: frame rate [Hz].
         emg: raw EMG, sample 0 at frame 0.
+        emg_lines: the EMG file as recorded, one line a sample of ``emg`` (e.g. the Myo-style
+            lines of a synthetic armband, with their malformed lines); written as they are
+            instead of rewriting ``emg``, whose rate and channels the manifest records.
         emg_scale: calibration for the force (``emg.scale`` of the manifest).
         audio: sound, sample 0 at frame 0.
         audio_in_video: mux the sound into ``video.mp4`` (AAC) instead of ``audio.wav``.
@@ -190,6 +193,7 @@ class DemoParts:
     frames: Iterable[np.ndarray]
     fps: float
     emg: EmgRecording | None = None
+    emg_lines: Sequence[str] | None = None
     emg_scale: float | None = None
     audio: AudioRecording | None = None
     audio_in_video: bool = False
@@ -567,7 +571,10 @@ def _write_from_parts(parts: DemoParts, folder: Path) -> DemoManifest:
         fps, width, height = video.fps, video.width, video.height
     emg = audio = None
     if parts.emg is not None:
-        write_emg_csv(parts.emg, folder / EMG_FILE)
+        if parts.emg_lines is not None:
+            (folder / EMG_FILE).write_text("".join(line + "\n" for line in parts.emg_lines), encoding="ascii")
+        else:
+            write_emg_csv(parts.emg, folder / EMG_FILE)
         emg = EmgInfo(rate=parts.emg.rate, channels=parts.emg.n_channels, scale=parts.emg_scale)
     if parts.audio is not None:
         if not parts.audio_in_video:
@@ -608,9 +615,14 @@ def _sibling(path: Path, prefix: str) -> Path:
 
 
 def _check_saved(staging: Path, path: Path) -> None:
-    """Load the staged demo back; its problems are reported under the final folder name."""
+    """Load the staged demo back; its problems are reported under the final folder name.
+
+    Its warnings (skipped lines, ...) are not repeated here: loading the saved demo gives them.
+    """
     try:
-        _load(staging, _Problems(collect=False), check_duration=True).close()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _load(staging, _Problems(collect=False), check_duration=True).close()
     except DemoFormatError as error:
         raise DemoFormatError(str(error).replace(staging.name, path.name)) from None
 

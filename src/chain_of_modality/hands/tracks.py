@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import DemoFormatError, SignalError
 
 HANDS = ("left", "right")
@@ -383,17 +383,8 @@ def save_hands_json(tracks: HandTracks, path: str | os.PathLike[str]) -> None:
 
     A crash mid-write therefore never leaves a truncated file behind for the next run.
     """
-    path = Path(path)
     text = json.dumps(tracks.to_json(), allow_nan=False, separators=(",", ":"))
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as file:
-            file.write(text)
-            file.write("\n")
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text + "\n")
 
 
 def _bounded_gaps(seen: np.ndarray) -> list[tuple[int, int]]:

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import ast
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
 
+from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan.skills import (
     ANGLE_RANGE,
@@ -175,6 +174,8 @@ def load_plan(path: str | Path) -> TaskPlan:
         document = json.loads(path.read_text())
     except FileNotFoundError:
         raise PlanParseError(f"{path}: no such file") from None
+    except OSError as error:
+        raise PlanParseError(f"{path}: cannot read it ({error.strerror})") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise PlanParseError(f"{path}: not valid JSON ({error})") from None
     return TaskPlan.from_json(document, source=str(path))
@@ -182,10 +183,4 @@ def load_plan(path: str | Path) -> TaskPlan:
 
 def save_plan(plan: TaskPlan, path: str | Path) -> Path:
     """Write a ``plan.json`` file atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as handle:
-        json.dump(plan.to_json(), handle, indent=2)
-        handle.write("\n")
-    os.replace(handle.name, path)
-    return path
+    return write_text_atomic(path, json.dumps(plan.to_json(), indent=2) + "\n")

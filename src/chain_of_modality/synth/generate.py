@@ -1,0 +1,198 @@
+"""Synthetic demo folders: a task's performance rendered and sensed, written as a user's recording would be.
+
+One seed fixes everything: the task variation, the person and camera, the performance, the sensor
+noise. The demo folder has what a real recording has (video with its sound, EMG or audio, hand
+tracks) plus what only a synthetic one can have: object masks, the ground-truth ``plan.json`` and
+the provenance ``synth.json`` (neither is ever read by a reasoning stage).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from chain_of_modality.demo.audio import AudioRecording
+from chain_of_modality.demo.emg import EmgRecording
+from chain_of_modality.demo.folder import DemoParts, save_demo
+from chain_of_modality.demo.manifest import CameraIntrinsics
+from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.signals.force import emg_full_scale
+from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
+from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
+from chain_of_modality.synth.look import sample_look
+from chain_of_modality.synth.performance import FORCE_RATE, REST_EFFORT, time_scaled
+from chain_of_modality.synth.render import render_performance
+from chain_of_modality.tasks import get_task
+
+GENERATOR_VERSION = "1"
+"""Bumped whenever the same seed would give a different demo."""
+
+NOISE_LEVELS = ("low", "medium", "high")
+FPS_CHOICES = (30.0, 60.0)
+_SIZE = (640, 480)
+# The calibration squeeze after the demonstration [s], with rest before and after it.
+_CALIBRATION_SQUEEZE_S = 3.0
+_CALIBRATION_REST_S = 2.0
+# Independent random streams per concern, so that e.g. a new sensor model does not change the scene.
+_STREAMS = ("variation", "look", "performance", "tracker", "emg", "audio")
+
+
+@dataclass(frozen=True)
+class SynthOptions:
+    """How to generate demos of a task.
+
+    Attributes:
+        fps: video frame rate [Hz], 30 or 60.
+        noise: sensor noise level, ``low``, ``medium`` (like real recordings) or ``high``.
+        force_modality: the force sensor (``emg`` or ``audio``); None: the task's own (the paper's).
+        duration_scale: slow the person down (> 1) or speed them up (< 1).
+        size: (width, height) [px].
+        overrides: task variation values to fix (``twists=3``, ``beat="LSSL"``, ...).
+    """
+
+    fps: float = 30.0
+    noise: str = "medium"
+    force_modality: Literal["emg", "audio"] | None = None
+    duration_scale: float = 1.0
+    size: tuple[int, int] = _SIZE
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        noise_scale(self.noise)  # raises for an unknown level, naming the valid ones
+        if self.fps not in FPS_CHOICES:
+            raise ChainOfModalityError(f"fps must be 30 or 60, not {self.fps:g}")
+        if not 0.5 <= self.duration_scale <= 3.0:
+            raise ChainOfModalityError(f"duration scale must be within 0.5-3, not {self.duration_scale:g}")
+        if self.force_modality not in (None, "emg", "audio"):
+            raise ChainOfModalityError(
+                f"force modality must be 'emg' or 'audio', not {self.force_modality!r}"
+            )
+
+
+def generate_demo(
+    task_name: str,
+    path: str | Path,
+    *,
+    seed: int,
+    options: SynthOptions = SynthOptions(),
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Generate one synthetic demo folder at ``path`` (replacing a previous one atomically).
+
+    Args:
+        task_name: a registered task.
+        path: the demo folder to write.
+        seed: fixes every random choice; equal seeds and options give equal demos.
+        options: frame rate, noise, force sensor, tempo, variation overrides.
+        progress: called as ``progress(frames_rendered, n_frames)``.
+
+    Returns:
+        The demo folder.
+
+    Raises:
+        UnknownTaskError: no such task.
+        VariationError: an override is unknown for the task or out of range.
+    """
+    task = get_task(task_name)
+    streams = dict(zip(_STREAMS, np.random.default_rng(seed).spawn(len(_STREAMS)), strict=True))
+    variation = task.variation(streams["variation"], **options.overrides)
+    look = sample_look(streams["look"])
+    performance = task.perform(variation, streams["performance"])
+    if options.duration_scale != 1.0:
+        performance = time_scaled(performance, options.duration_scale)
+    force_modality = options.force_modality or task.force_modality
+
+    sound = synthesize_audio(
+        performance.sounds, performance.duration, rng=streams["audio"], noise=options.noise
+    )
+    audio = AudioRecording(sound, float(AUDIO_RATE), "synthetic microphone")
+    raw_emg, emg_scale = _armband(
+        performance.force[:, ARMS.index(performance.armband)], streams["emg"], options
+    )
+    emg_lines = emg_csv_lines(raw_emg, rng=streams["emg"])
+    emg = EmgRecording(
+        raw_emg.astype(np.float64),
+        MYO_RATE,
+        tuple(f"ch{i + 1}" for i in range(raw_emg.shape[1])),
+        "synthetic armband",
+    )
+    assert FORCE_RATE == MYO_RATE  # the effort profile is sampled at the armband's rate
+
+    with (
+        render_performance(task, variation, performance, options.fps, options.size, look=look) as rendering,
+        tempfile.TemporaryDirectory(prefix="com-synth-") as spool,
+    ):
+        width, height = options.size
+        rgb = np.lib.format.open_memmap(
+            Path(spool) / "rgb.npy", mode="w+", dtype=np.uint8, shape=(rendering.n_frames, height, width, 3)
+        )
+        labels = np.lib.format.open_memmap(
+            Path(spool) / "labels.npy", mode="w+", dtype=np.uint8, shape=(rendering.n_frames, height, width)
+        )
+        for frame in rendering.frames():
+            rgb[frame.index], labels[frame.index] = frame.rgb, frame.labels
+            if progress is not None:
+                progress(frame.index + 1, rendering.n_frames)
+        hands = rendering.hand_tracks(options.noise, streams["tracker"])
+        k = rendering.intrinsics
+        parts = DemoParts(
+            frames=_rows(rgb),
+            fps=options.fps,
+            emg=emg if force_modality == "emg" else None,
+            emg_lines=emg_lines if force_modality == "emg" else None,
+            emg_scale=emg_scale if force_modality == "emg" else None,
+            audio=audio,
+            audio_in_video=True,
+            force_source=force_modality,
+            hands=hands,
+            mask_labels=_rows(labels),
+            mask_ids={name: index for index, name in enumerate(rendering.names) if index > 0},
+            camera=CameraIntrinsics(fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy),
+            armband=performance.armband if force_modality == "emg" else None,
+            plan=performance.plan,
+            synth={
+                "task": task.name,
+                "seed": seed,
+                "generator_version": GENERATOR_VERSION,
+                "fps": options.fps,
+                "noise": options.noise,
+                "force_modality": force_modality,
+                "duration_scale": options.duration_scale,
+                "overrides": dict(options.overrides),
+                "variation": variation.to_json(),
+                "look": look.to_json(),
+            },
+        )
+        return save_demo(parts, path)
+
+
+def _armband(effort: np.ndarray, rng: np.random.Generator, options: SynthOptions) -> tuple[np.ndarray, float]:
+    """The armband's EMG of the demonstration, and its calibration.
+
+    As in an EMG session, the person also squeezes as hard as they can for a few seconds (a maximum
+    voluntary contraction) after the demonstration, with rest around it; the same wearer and
+    electrodes give both. The demo keeps its own part; the squeeze gives ``emg.scale``, the level
+    that means full force, so force tiers are absolute rather than relative to the demo's hardest
+    moment.
+    """
+    rest = np.full(int(_CALIBRATION_REST_S * MYO_RATE), REST_EFFORT)
+    squeeze = np.full(int(_CALIBRATION_SQUEEZE_S * MYO_RATE), 100.0)
+    session = synthesize_emg(np.concatenate([effort, rest, squeeze, rest]), rng=rng, noise=options.noise)
+    return session[: len(effort)], emg_full_scale(session[len(effort) :], MYO_RATE)
+
+
+def _rows(array: np.ndarray) -> Iterator[np.ndarray]:
+    """The frames of a (n, ...) array one at a time (a memory map is read as it goes)."""
+    for row in array:
+        yield np.asarray(row)
+
+
+def demo_folder_name(task_name: str, index: int) -> str:
+    """``TASK-0000``: the folder name of the ``index``-th demo of a task."""
+    return f"{task_name}-{index:04d}"

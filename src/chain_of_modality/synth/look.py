@@ -1,0 +1,54 @@
+"""How a synthetic demonstration looks: the person and the camera, drawn at random and recorded."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from chain_of_modality.synth.camera import CameraPose, Viewpoint, nominal_camera, sample_camera
+from chain_of_modality.synth.demonstrator import SKIN_TONES, Demonstrator, sample_demonstrator
+from chain_of_modality.tasks.base import decode_json
+
+
+@dataclass(frozen=True)
+class Look:
+    """The visual variation of a demonstration (``synth.json`` records it).
+
+    Attributes:
+        person: the demonstrator's appearance and hand size.
+        camera: the camera placement.
+    """
+
+    person: Demonstrator
+    camera: CameraPose
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON types."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, document: Any) -> Look:
+        """Rebuild a look from :meth:`to_json` output.
+
+        Raises:
+            VariationError: a field is missing or of the wrong type.
+        """
+        return decode_json(cls, document, "look")
+
+
+def default_look() -> Look:
+    """A fixed, middle-of-the-range look: medium skin tone, navy shirt, chest camera without jitter."""
+    return Look(
+        person=Demonstrator(
+            skin=SKIN_TONES[2], sleeve=(0.15, 0.2, 0.35), hair=(0.08, 0.06, 0.05), hand_scale=1.0
+        ),
+        camera=nominal_camera("chest"),
+    )
+
+
+def sample_look(rng: np.random.Generator, viewpoint: Viewpoint | None = None) -> Look:
+    """A random person and camera placement (``viewpoint`` fixes chest or tripod)."""
+    return Look(person=sample_demonstrator(rng), camera=sample_camera(rng, viewpoint))

@@ -1,0 +1,231 @@
+"""The task interface, task variations and the errors of both.
+
+A task is one module of ``tasks/`` that knows everything about one manipulation task: the scene
+objects it adds to the table, how they are randomised, the ground-truth plan and how a person
+performs it. The module publishes a :class:`Task` named ``TASK``; ``tasks/__init__.py`` collects
+them into the registry, keyed by module name (dm_control's ``suite`` pattern).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from chain_of_modality.errors import ChainOfModalityError, UnknownTaskError
+from chain_of_modality.plan import TaskPlan
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from chain_of_modality.synth.performance import Performance
+
+ForceModality = typing.Literal["emg", "audio"]
+
+
+class VariationError(ChainOfModalityError):
+    """A variation override is unknown or out of range; the message names the valid values."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Variation:
+    """Base of every task's variation: the random choices that make one scene and demonstration.
+
+    Subclasses are frozen dataclasses of JSON-friendly fields (numbers, strings, booleans,
+    tuples of them, nested variation dataclasses); ``synth.json`` stores :meth:`to_json` and a
+    later stage rebuilds the very scene with :meth:`from_json`.
+    """
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON types (tuples become lists)."""
+        return _to_json(self)
+
+    @classmethod
+    def from_json(cls, document: Mapping[str, Any]) -> Variation:
+        """Rebuild a variation from :meth:`to_json` output.
+
+        Raises:
+            VariationError: a field is missing, unknown or of the wrong type.
+        """
+        return decode_json(cls, document, cls.__name__)
+
+
+@dataclass(frozen=True)
+class Override:
+    """One variation value that a user may set (``com synth --twists 3``).
+
+    Attributes:
+        name: keyword of ``sample_variation`` and, with dashes, the CLI option.
+        kind: ``int``, ``str`` or ``bool`` (a flag).
+        help: one line: meaning and valid values.
+    """
+
+    name: str
+    kind: type
+    help: str
+
+
+@dataclass(frozen=True)
+class Task:
+    """A registered task: its knowledge, as the functions of its module.
+
+    Attributes:
+        name: the module name (``open_bottle``).
+        summary: one line for listings.
+        tags: experiment subsets the task belongs to (``analysis``, ``robot``, ``prompt_example``).
+        force_modality: the force sensor of the paper's demonstrations of this task.
+        objects: names of the task's scene objects (bodies), as plans and ``Find`` use them.
+        aliases: object name -> other names a model may use for it.
+        overrides: the variation values a user may set.
+        variation_type: the module's :class:`Variation` subclass.
+        sample_variation: ``(rng, **overrides) -> Variation``.
+        add_objects: ``(spec, variation) -> None``, adds the objects to a scene.
+        ground_truth_plan: ``(variation) -> TaskPlan``, the human-level plan without spans.
+        perform: ``(variation, rng) -> Performance``, the scripted human demonstration.
+    """
+
+    name: str
+    summary: str
+    tags: frozenset[str]
+    force_modality: ForceModality
+    objects: tuple[str, ...]
+    aliases: Mapping[str, tuple[str, ...]]
+    overrides: tuple[Override, ...]
+    variation_type: type[Variation]
+    sample_variation: Callable[..., Variation]
+    add_objects: Callable[[mujoco.MjSpec, Any], None]
+    ground_truth_plan: Callable[[Any], TaskPlan]
+    perform: Callable[[Any, np.random.Generator], Performance]
+
+    def variation(self, rng: np.random.Generator, **overrides: Any) -> Variation:
+        """Sample a variation with some values fixed, checking the override names first.
+
+        Raises:
+            VariationError: an override is not one of this task's, or its value is invalid.
+        """
+        known = {override.name for override in self.overrides}
+        for name in overrides:
+            if name not in known:
+                valid = ", ".join(sorted(known)) or "none"
+                raise VariationError(f"task {self.name!r} has no override {name!r}; valid overrides: {valid}")
+        return self.sample_variation(rng, **overrides)
+
+    def variation_from_json(self, document: Mapping[str, Any]) -> Variation:
+        """The variation stored in ``synth.json``."""
+        return self.variation_type.from_json(document)
+
+
+def lookup(tasks: Mapping[str, Task], name: str) -> Task:
+    """The task called ``name``.
+
+    Raises:
+        UnknownTaskError: no such task; the message suggests the closest name.
+    """
+    if name in tasks:
+        return tasks[name]
+    close = difflib.get_close_matches(name, list(tasks), n=1, cutoff=0.4)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    raise UnknownTaskError(f"unknown task {name!r}; {hint}tasks are {', '.join(sorted(tasks))}")
+
+
+def task_name(module_name: str) -> str:
+    """A task's registry name, the last part of its module name (``open_bottle``)."""
+    return module_name.rsplit(".", 1)[-1]
+
+
+def choose_int(name: str, value: int | None, low: int, high: int, rng: np.random.Generator) -> int:
+    """An override if given (checked against [low, high]), else a uniform draw from [low, high].
+
+    Raises:
+        VariationError: the override is not an integer in range.
+    """
+    if value is None:
+        return int(rng.integers(low, high + 1))
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not low <= value <= high:
+        raise VariationError(f"{name} must be an integer from {low} to {high}, got {value!r}")
+    return int(value)
+
+
+def choose_str(name: str, value: str | None, choices: tuple[str, ...], rng: np.random.Generator) -> str:
+    """An override if given (checked against ``choices``), else a uniform draw from them.
+
+    Raises:
+        VariationError: the override is not one of ``choices``.
+    """
+    if value is None:
+        return str(choices[int(rng.integers(len(choices)))])
+    if value not in choices:
+        raise VariationError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def _to_json(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, tuple | list):
+        return [_to_json(item) for item in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def decode_json(kind: Any, value: Any, where: str) -> Any:
+    """Rebuild a value of a type hint (dataclass, tuple, union, literal, number...) from plain JSON.
+
+    Args:
+        kind: the type, e.g. a frozen dataclass.
+        value: the JSON value.
+        where: the value's place, for error messages.
+
+    Raises:
+        VariationError: the value does not fit the type; the message names the field.
+    """
+    origin = typing.get_origin(kind)
+    if dataclasses.is_dataclass(kind):
+        if not isinstance(value, Mapping):
+            raise VariationError(f"{where}: expected an object, got {value!r}")
+        hints = typing.get_type_hints(kind)
+        names = {f.name for f in dataclasses.fields(kind)}
+        unknown = sorted(set(value) - names)
+        if unknown:
+            raise VariationError(f"{where}: unknown field {unknown[0]!r}")
+        missing = sorted(n for n in names if n not in value and _required(kind, n))
+        if missing:
+            raise VariationError(f"{where}: missing field {missing[0]!r}")
+        return kind(**{n: decode_json(hints[n], value[n], f"{where}.{n}") for n in names if n in value})
+    if origin is tuple:
+        args = typing.get_args(kind)
+        if not isinstance(value, list):
+            raise VariationError(f"{where}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(decode_json(args[0], item, f"{where}[{i}]") for i, item in enumerate(value))
+        if len(args) != len(value):
+            raise VariationError(f"{where}: expected {len(args)} values, got {len(value)}")
+        return tuple(
+            decode_json(a, item, f"{where}[{i}]") for i, (a, item) in enumerate(zip(args, value, strict=True))
+        )
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(kind)
+        if value is None and type(None) in args:
+            return None
+        return decode_json(next(a for a in args if a is not type(None)), value, where)
+    if origin is typing.Literal:
+        if value not in typing.get_args(kind):
+            raise VariationError(f"{where}: {value!r} is not one of {typing.get_args(kind)}")
+        return value
+    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if kind in (int, str, bool) and type(value) is kind:
+        return value
+    raise VariationError(f"{where}: expected {getattr(kind, '__name__', kind)}, got {value!r}")
+
+
+def _required(kind: type, name: str) -> bool:
+    spec = next(f for f in dataclasses.fields(kind) if f.name == name)
+    return spec.default is dataclasses.MISSING and spec.default_factory is dataclasses.MISSING

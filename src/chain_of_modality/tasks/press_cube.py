@@ -1,0 +1,209 @@
+"""Pressing cubes: press two to four coloured cubes in a given order, each with its own force.
+
+Description:
+    Soft cubes of different colours stand on the table. The person presses the top of each, in
+    order, with the fingertips, as hard as that cube asks for: lightly, moderately or firmly.
+
+Objects:
+    ``red_cube``, ``green_cube``, ``blue_cube``, ``yellow_cube`` (the variation's subset), each on
+    a sprung slide joint ``<name>_press`` that gives under the press.
+
+Success:
+    Every cube is pressed, in order, with the force of its tier.
+
+Demonstration:
+    The pressing hand moves above a cube, pushes its fingertips down into it, holds, lets go and
+    moves on; a cube on the left may be pressed with the left hand.
+
+Control parameters:
+    the order of the cubes, the force of each press, the hand of each press.
+
+Version history:
+    v1: first version.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from chain_of_modality.plan import Step, TaskPlan
+from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
+from chain_of_modality.synth.demonstrator import mirror
+from chain_of_modality.synth.performance import EFFORT_TIERS, Performance
+from chain_of_modality.tasks import scene
+from chain_of_modality.tasks.base import Override, Task, Variation, choose_int, choose_str, task_name
+from chain_of_modality.tasks.scene import Distractor
+
+CUBE_COLOURS = {
+    "red": (0.85, 0.15, 0.12, 1.0),
+    "green": (0.2, 0.65, 0.25, 1.0),
+    "blue": (0.15, 0.3, 0.85, 1.0),
+    "yellow": (0.95, 0.82, 0.15, 1.0),
+}
+"""Cube colour name -> RGBA; a cube is named ``<colour>_cube``."""
+
+ARM_MODES = ("right", "left", "nearest")
+"""Which hand presses: always one, or the one on the cube's side."""
+
+CUBE_SIZE = 0.05
+"""Edge of a cube [m]."""
+
+_PRESS_TRAVEL = 0.012  # [m] a cube's give
+_MAX_DEPTH = 0.008  # [m] the dip under a full-force press
+_STIFFNESS = 800.0  # [N/m]
+_FOOTPRINT = 0.05  # [m] placement radius of a cube
+_HOVER = 0.05  # [m] fingertips above the cube between presses
+
+
+@dataclass(frozen=True, kw_only=True)
+class PressCubeVariation(Variation):
+    """One cube-pressing scene.
+
+    Attributes:
+        cubes: colour names in the order they are pressed.
+        forces: the press force of each [0-100].
+        arms: the arm pressing each.
+        positions: (x, y) of each cube [m].
+        distractors: task-irrelevant objects.
+    """
+
+    cubes: tuple[str, ...]
+    forces: tuple[float, ...]
+    arms: tuple[Literal["left", "right"], ...]
+    positions: tuple[tuple[float, float], ...]
+    distractors: tuple[Distractor, ...] = ()
+
+
+def sample_variation(
+    rng: np.random.Generator, *, cubes: int | None = None, arm: str | None = None
+) -> PressCubeVariation:
+    """A random set of cubes, order, forces and hands.
+
+    Args:
+        rng: random source.
+        cubes: how many cubes, 2-4.
+        arm: ``"right"``, ``"left"`` or ``"nearest"``.
+
+    Raises:
+        VariationError: an override is out of range.
+    """
+    n = choose_int("cubes", cubes, 2, len(CUBE_COLOURS), rng)
+    mode = (
+        choose_str("arm", arm, ARM_MODES, rng)
+        if arm is not None
+        else ("nearest" if rng.random() < 0.7 else "right")
+    )
+    names = list(CUBE_COLOURS)
+    colours = tuple(names[i] for i in rng.choice(len(names), size=n, replace=False))
+    # Tiers as different as they can be: each tier once before any repeats.
+    tiers = [list(EFFORT_TIERS)[i % 3] for i in rng.permutation(max(n, 3))][:n]
+    positions = scene.sample_positions(rng, [_FOOTPRINT] * n, ((-0.2, 0.2), (0.42, 0.66)), gap=0.04)
+    arms = tuple(mode if mode != "nearest" else ("left" if x < 0 else "right") for x, _ in positions)
+    return PressCubeVariation(
+        cubes=colours,
+        forces=tuple(force_in_tier(rng, tier) for tier in tiers),
+        arms=arms,  # type: ignore[arg-type]
+        positions=tuple((round(x, 4), round(y, 4)) for x, y in positions),
+        distractors=scene.sample_distractors(rng, [(x, y, _FOOTPRINT + 0.04) for x, y in positions]),
+    )
+
+
+def add_objects(spec: mujoco.MjSpec, variation: PressCubeVariation) -> None:
+    """Add the cubes, each on its sprung slide (and the distractors)."""
+    half = CUBE_SIZE / 2
+    for colour, (x, y) in zip(variation.cubes, variation.positions, strict=True):
+        name = f"{colour}_cube"
+        base = spec.worldbody.add_body(name=f"{name}_base", pos=[x, y, scene.TABLE_TOP_Z])
+        base.add_geom(
+            name=f"{name}_base",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half + 0.006, half + 0.006, 0.004],
+            pos=[0, 0, 0.004],
+            rgba=[0.25, 0.25, 0.27, 1],
+            mass=0.1,
+        )
+        cube = base.add_body(name=name, pos=[0, 0, 0.008 + half])
+        cube.add_joint(
+            name=f"{name}_press",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[0, 0, 1],
+            range=[-_PRESS_TRAVEL, 0],
+            stiffness=_STIFFNESS,
+            damping=8.0,
+        )
+        cube.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half, half, half],
+            rgba=list(CUBE_COLOURS[colour]),
+            mass=0.03,
+        )
+        cube.add_site(name=f"{name}_top", pos=[0, 0, half], size=[0.005, 0, 0])
+    scene.add_distractors(spec, variation.distractors)
+
+
+def ground_truth_plan(variation: PressCubeVariation) -> TaskPlan:
+    """One Press per cube, in order, by its arm, with its force."""
+    return TaskPlan(
+        steps=tuple(
+            Step(skill="Press", arm=arm, object=f"{colour}_cube", force=force)
+            for colour, force, arm in zip(variation.cubes, variation.forces, variation.arms, strict=True)
+        )
+    )
+
+
+def perform(variation: PressCubeVariation, rng: np.random.Generator) -> Performance:
+    """A person pressing the cubes in order."""
+    plan = ground_truth_plan(variation)
+    script = Script(rng)
+    top = 0.008 + CUBE_SIZE
+    for index, (step, (x, y)) in enumerate(zip(plan.steps, variation.positions, strict=True)):
+        side = step.arm
+        s = mirror(side)
+        depth = _MAX_DEPTH * step.force / 100.0
+        touch = Pose(
+            point=(x, y - 0.005, top),
+            euler=(math.pi / 2 + s * 0.3, 0.95, 0.0),
+            gap=0.035,
+            anchor="middle_tip",
+        )
+        script.reach(side, touch.moved(dz=_HOVER), lift=0.03)
+        script.ready_to_contract(side, audible=True)
+        start, contact = script.move(side, touch, 0.3)
+        hold = script.duration(0.45 + 0.3 * step.force / 100.0)
+        _, pressed = script.move(side, touch.moved(dz=-depth), 0.15)
+        script.wait(hold)
+        release, _ = script.move(side, touch, 0.15)
+        _, lifted = script.move(side, touch.moved(dz=_HOVER), 0.25)
+        joint = f"{step.object}_press"
+        for time, value in ((contact, 0.0), (pressed, -depth), (release, -depth), (release + 0.15, 0.0)):
+            script.joint(joint, time, value)
+        script.contraction(side, contact - 0.05, release + 0.15, step.force)
+        script.sound(contact, "impact", step.force, 0.0, "foam")
+        script.span(index, start, release + 0.15)
+        script.pause()
+    return script.finish(plan)
+
+
+TASK = Task(
+    name=task_name(__name__),
+    summary="press 2-4 coloured cubes in order, each with its own force (light, medium or firm)",
+    tags=frozenset({"analysis"}),
+    force_modality="emg",
+    objects=tuple(f"{colour}_cube" for colour in CUBE_COLOURS),
+    aliases={f"{c}_cube": (f"{c}_block", f"{c}_box", f"cube_{c}", f"{c}") for c in CUBE_COLOURS},
+    overrides=(
+        Override("cubes", int, "number of cubes 2-4"),
+        Override("arm", str, "which hand presses: right, left or nearest (the one on the cube's side)"),
+    ),
+    variation_type=PressCubeVariation,
+    sample_variation=sample_variation,
+    add_objects=add_objects,
+    ground_truth_plan=ground_truth_plan,
+    perform=perform,
+)
