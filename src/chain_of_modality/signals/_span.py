@@ -12,8 +12,11 @@ class Span(NamedTuple):
         start: onset [s] on the video clock.
         end: offset [s], >= start.
         peak: peak force in [0, 1].
+        level: the force held during the period, which its tier is judged by (a contraction's
+            onset burst overshoots what the muscle then holds); None: the peak.
     """
 
     start: float
     end: float
     peak: float
+    level: float | None = None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from chain_of_modality.signals._span import Span
+from chain_of_modality.signals.emg import held_level
 
 # The rest level is this low percentile of the force: it needs only a tenth of the recording at rest.
 _FLOOR_PERCENTILE = 10.0
@@ -59,12 +60,14 @@ def detect_contractions(
         max_dip_s: longest dip [s] that does not split a contraction.
 
     Returns:
-        Contractions in time order, each with start and end [s] and peak force.
+        Contractions in time order, each with start and end [s], peak force and the force held
+        (the highest ``HELD_S`` running median within it, at least its median), which sets its tier.
     """
     floor, spread = _rest_floor(values)
     on_level = floor + max(_ON_SIGMAS * spread, _ON_MIN_RISE)
     off_level = floor + max(_OFF_SIGMAS * spread, _OFF_MIN_RISE)
     max_dip = int(np.ceil(max_dip_s * fps - 1e-9))
+    held = held_level(values, fps)
     runs = _merge_short_gaps(_hysteresis_runs(values, on_level, off_level), max_dip)
     runs = [
         (a + start, a + end)
@@ -74,7 +77,12 @@ def detect_contractions(
     runs = [(a, b) for a, b in runs if (b - a) / fps >= min_duration_s]
     ceiling = _rest_ceiling(values, runs, int(round(_REST_MARGIN_S * fps)), fps, floor)
     return [
-        Span(a / fps, (b - 1) / fps, float(values[a:b].max()))
+        Span(
+            a / fps,
+            (b - 1) / fps,
+            float(values[a:b].max()),
+            max(float(held[a:b].max()), float(np.median(values[a:b]))),
+        )
         for a, b in runs
         if values[a:b].max() >= _MIN_PROMINENCE * ceiling
     ]

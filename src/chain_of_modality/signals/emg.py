@@ -117,3 +117,15 @@ def _checked_samples(samples: np.ndarray, rate: float) -> np.ndarray:
         )
     require_finite(raw, "EMG")
     return raw
+
+
+HELD_S = 0.5
+"""A force counts as held when it lasts this long [s]: longer than a contraction's onset burst."""
+
+
+def held_level(values: np.ndarray, rate: float) -> np.ndarray:
+    """(n,) running median of ``values`` over ``HELD_S``: the level held, without onset bursts."""
+    from scipy.ndimage import median_filter
+
+    size = max(1, int(round(HELD_S * rate))) | 1
+    return median_filter(np.asarray(values, dtype=np.float64), size=size, mode="nearest")

@@ -70,7 +70,7 @@ def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
         detector, source = detect_hits, (force.onsets or _frame_onsets(force),)
     _check_options(detector, options)
     return [
-        ForceEvent(span.start, span.end, span.peak, tier_of(span.peak))
+        ForceEvent(span.start, span.end, span.peak, tier_of(span.peak if span.level is None else span.level))
         for span in detector(*source, **options)
     ]
 

@@ -103,10 +103,11 @@ def emg_force(
     :func:`chain_of_modality.signals.emg.emg_activation`), sampled at each frame (frame k at k / fps s;
     EMG sample 0 is at 0 s) and normalised to 0..1.
 
-    Normalisation: with ``scale`` (a calibration), force = activation / scale; without, ``scale`` is a
-    robust maximum of this recording (its 99th percentile over frames), but never less than
-    ``_MIN_FULL_SCALE`` noise floors. So without calibration the strongest contraction reads about 1
-    (firm), as the paper's normalised signal does; with calibration, tiers mean fractions of full force.
+    Normalisation: with ``scale`` (a calibration: the strongest activation held in a maximal squeeze,
+    :func:`emg_full_scale`), force = activation / scale, so tiers mean fractions of full force; onset
+    bursts over it are clipped at 1. Without, ``scale`` is a robust maximum of this recording (its
+    99th percentile over frames), but never less than ``_MIN_FULL_SCALE`` noise floors, so the
+    strongest moment reads about 1, as the paper's normalised signal does, and tiers are relative.
 
     Args:
         samples: (n_samples, n_channels) raw EMG, any unit (Myo: 8 signed-byte channels at ~200 Hz).
@@ -137,7 +138,7 @@ def emg_force(
 
 
 def emg_full_scale(samples: np.ndarray, rate: float) -> float:
-    """Calibration for :func:`emg_force`: the robust maximum activation of a recording.
+    """Calibration for :func:`emg_force`: the strongest activation a recording holds for ``HELD_S``.
 
     Record a maximum voluntary contraction (squeeze as hard as possible for a few seconds, with rest
     before and after) and pass the result as ``scale`` when computing the force of the demo.
@@ -152,7 +153,7 @@ def emg_full_scale(samples: np.ndarray, rate: float) -> float:
     Raises:
         SignalError: as :func:`emg_force`, or the recording holds no contraction at all.
     """
-    activation = _emg.emg_activation(samples, rate)
+    activation = _emg.held_level(_emg.emg_activation(samples, rate), rate)
     full = float(np.percentile(activation, _ROBUST_MAX_PERCENTILE))
     if full < _MIN_FULL_SCALE:
         raise SignalError(

@@ -26,7 +26,7 @@ from chain_of_modality.signals.force import emg_full_scale
 from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
 from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
 from chain_of_modality.synth.look import sample_look
-from chain_of_modality.synth.performance import FORCE_RATE, REST_EFFORT, time_scaled
+from chain_of_modality.synth.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
 from chain_of_modality.synth.render import render_performance
 from chain_of_modality.tasks import get_task
 
@@ -108,21 +108,10 @@ def generate_demo(
         performance = time_scaled(performance, options.duration_scale)
     force_modality = options.force_modality or task.force_modality
 
-    sound = synthesize_audio(
-        performance.sounds, performance.duration, rng=streams["audio"], noise=options.noise
-    )
-    audio = AudioRecording(sound, float(AUDIO_RATE), "synthetic microphone")
-    raw_emg, emg_scale = _armband(
-        performance.force[:, ARMS.index(performance.armband)], streams["emg"], options
-    )
-    emg_lines = emg_csv_lines(raw_emg, rng=streams["emg"])
-    emg = EmgRecording(
-        raw_emg.astype(np.float64),
-        MYO_RATE,
-        tuple(f"ch{i + 1}" for i in range(raw_emg.shape[1])),
-        "synthetic armband",
-    )
-    assert FORCE_RATE == MYO_RATE  # the effort profile is sampled at the armband's rate
+    sensors = sense(performance, streams["emg"], streams["audio"], options.noise)
+    audio = AudioRecording(sensors.audio, float(AUDIO_RATE), "synthetic microphone")
+    channels = tuple(f"ch{i + 1}" for i in range(sensors.emg.shape[1]))
+    emg = EmgRecording(sensors.emg.astype(np.float64), MYO_RATE, channels, "synthetic armband")
 
     with (
         render_performance(task, variation, performance, options.fps, options.size, look=look) as rendering,
@@ -145,8 +134,8 @@ def generate_demo(
             frames=_rows(rgb),
             fps=options.fps,
             emg=emg if force_modality == "emg" else None,
-            emg_lines=emg_lines if force_modality == "emg" else None,
-            emg_scale=emg_scale if force_modality == "emg" else None,
+            emg_lines=sensors.emg_lines if force_modality == "emg" else None,
+            emg_scale=sensors.emg_scale if force_modality == "emg" else None,
             audio=audio,
             audio_in_video=True,
             force_source=force_modality,
@@ -172,7 +161,35 @@ def generate_demo(
         return save_demo(parts, path)
 
 
-def _armband(effort: np.ndarray, rng: np.random.Generator, options: SynthOptions) -> tuple[np.ndarray, float]:
+@dataclass(frozen=True, eq=False)
+class Sensors:
+    """What the sensors record of a performance.
+
+    Attributes:
+        emg: (n, 8) int16 Myo-style EMG of the armband arm at ``MYO_RATE``.
+        emg_lines: ``emg`` as the armband's CSV lines, a few of them malformed as in real files.
+        emg_scale: the calibration squeeze's level (``emg.scale`` of the manifest).
+        audio: (n,) float32 sound at ``AUDIO_RATE``.
+    """
+
+    emg: np.ndarray
+    emg_lines: list[str]
+    emg_scale: float
+    audio: np.ndarray
+
+
+def sense(
+    performance: Performance, emg_rng: np.random.Generator, audio_rng: np.random.Generator, noise: str
+) -> Sensors:
+    """Record a performance with an armband on its acting arm and a microphone."""
+    assert FORCE_RATE == MYO_RATE  # the effort profile is sampled at the armband's rate
+    effort = performance.force[:, ARMS.index(performance.armband)]
+    emg, scale = _armband(effort, emg_rng, noise)
+    audio = synthesize_audio(performance.sounds, performance.duration, rng=audio_rng, noise=noise)
+    return Sensors(emg, emg_csv_lines(emg, rng=emg_rng), scale, audio)
+
+
+def _armband(effort: np.ndarray, rng: np.random.Generator, noise: str) -> tuple[np.ndarray, float]:
     """The armband's EMG of the demonstration, and its calibration.
 
     As in an EMG session, the person also squeezes as hard as they can for a few seconds (a maximum
@@ -183,7 +200,7 @@ def _armband(effort: np.ndarray, rng: np.random.Generator, options: SynthOptions
     """
     rest = np.full(int(_CALIBRATION_REST_S * MYO_RATE), REST_EFFORT)
     squeeze = np.full(int(_CALIBRATION_SQUEEZE_S * MYO_RATE), 100.0)
-    session = synthesize_emg(np.concatenate([effort, rest, squeeze, rest]), rng=rng, noise=options.noise)
+    session = synthesize_emg(np.concatenate([effort, rest, squeeze, rest]), rng=rng, noise=noise)
     return session[: len(effort)], emg_full_scale(session[len(effort) :], MYO_RATE)
 
 
