@@ -136,3 +136,32 @@ def test_hands_writes_into_a_demo_folder(make_demo):
     document = json.loads((spec.path / "hands.json").read_text())
     assert len(document["frames"]) == 15
     assert document["fps"] == 30.0
+
+
+def test_score_prints_accuracy_similarity_and_the_diff(tmp_path):
+    truth = tmp_path / "demo" / "plan.json"
+    truth.parent.mkdir()
+    truth.write_text(
+        json.dumps(
+            {
+                "format": "chain-of-modality-plan",
+                "version": 1,
+                "steps": [
+                    {"skill": "Grasp", "arm": "right", "object": "cap", "force": 60},
+                    {"skill": "Twist", "arm": "right", "direction": "counterclockwise", "angle": 180},
+                ],
+            }
+        )
+    )
+    (truth.parent / "synth.json").write_text(json.dumps({"task": "open_bottle"}))
+    reply = tmp_path / "reply.md"
+    reply.write_text(
+        "Final plan:\n1. Grasp('right', 'bottle cap', 55)\n2. Twist(arm='right', direction='cw', angle=180)\n"
+    )
+    result = com("score", reply, truth)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("accuracy 0, similarity 0.5")
+    assert "direction" in result.stdout  # the substituted step says which field differs
+    report = json.loads(com("score", truth, truth, "--json").stdout)
+    assert (report["accuracy"], report["similarity"]) == (1.0, 1.0)
+    assert_user_error(com("score", tmp_path / "missing.json", truth), "missing.json")

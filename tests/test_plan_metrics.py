@@ -126,7 +126,12 @@ def test_an_extra_or_a_missing_step_costs_accuracy():
 @pytest.mark.parametrize(
     ("step", "truth", "fields"),
     [
-        (Step(skill="Release", arm="right"), Step(skill="Release", arm="right", object="cap"), ["object"]),
+        (Step(skill="Release", arm="right"), Step(skill="Release", arm="right", object="cap"), []),
+        (
+            Step(skill="Release", arm="right", object="bottle"),
+            Step(skill="Release", arm="right", object="cap"),
+            ["object"],
+        ),
         (
             Step(skill="Move_to", arm="left", target="box"),
             Step(skill="Move_to", arm="left", target="box", force=20),

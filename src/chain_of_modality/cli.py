@@ -188,6 +188,36 @@ def hands(
     _out.print(f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}")
 
 
+@app.command()
+def score(
+    plan: Annotated[
+        Path, typer.Argument(help="The plan to score: plan.json, or a file with a model's reply.")
+    ],
+    truth: Annotated[Path, typer.Argument(help="The ground-truth plan.json.")],
+    task: Annotated[
+        str | None,
+        typer.Option(
+            "--task", help="Task whose object aliases apply (default: from synth.json beside TRUTH)."
+        ),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Score a plan against the ground truth: exact accuracy, similarity and a step-by-step diff."""
+    from chain_of_modality.plan.metrics import score_files
+    from chain_of_modality.tasks import get_task
+
+    if task is None and (truth.parent / "synth.json").is_file():
+        task = json.loads((truth.parent / "synth.json").read_text()).get("task")
+    aliases = get_task(task).aliases if task else None
+    report = score_files(plan, truth, aliases)
+    if as_json:
+        print(json.dumps(report.to_json()))
+        return
+    _out.print(report.summary(), markup=False)
+    for line in report.diff_lines():
+        _out.print(line, markup=False)
+
+
 class Noise(StrEnum):
     """Sensor noise level of synthetic demos."""
 

@@ -10,9 +10,10 @@ Step matching (DESIGN.md), field by field; a difference in any field makes the s
   :func:`chain_of_modality.signals.tier_of` on the 0-100 scale).
 - ``angle`` values may differ by at most :data:`ANGLE_TOLERANCE_DEG` (45 degrees), without
   wrapping round: 360 degrees is a full turn, not no turn.
-- An optional value present on one side and absent (``None``) on the other is a difference
-  (``Release(arm='right')`` does not match ``Release(arm='right', object='cap')``): the plans say
-  different things, and only both ``None`` agree.
+- An optional object left out on one side agrees (``Release(arm='right')`` matches
+  ``Release(arm='right', object='cap')``: the hand releases what it holds, as the paper's listings
+  write it). Every other optional value present on one side and absent (``None``) on the other is a
+  difference (``Move_to`` with and without a pushing force): the plans say different things.
 - The time span (``start``/``end``) is not compared: it locates a step in the demonstration,
   it is not part of what the robot does.
 
@@ -42,7 +43,7 @@ from typing import Any, Literal, TypeVar
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan.aliases import AliasTable, alias_table
 from chain_of_modality.plan.schema import Step, TaskPlan, load_plan
-from chain_of_modality.plan.skills import FORCE_RANGE
+from chain_of_modality.plan.skills import FORCE_RANGE, SKILLS_BY_NAME
 from chain_of_modality.signals.events import tier_of
 
 ANGLE_TOLERANCE_DEG = 45.0
@@ -88,6 +89,8 @@ def step_differences(step: Step, truth: Step, aliases: Aliases = None) -> tuple[
     ]
     for name in _NAME_FIELDS:
         ours, theirs = getattr(step, name), getattr(truth, name)
+        if _optional_and_left_out(step, name, ours, theirs):
+            continue
         if _canonical(ours, table) != _canonical(theirs, table):
             differences.append(FieldDifference(name, _show(ours), _show(theirs)))
     if _tier(step.force) != _tier(truth.force):
@@ -97,6 +100,12 @@ def step_differences(step: Step, truth: Step, aliases: Aliases = None) -> tuple[
     if not _angles_match(step.angle, truth.angle):
         differences.append(FieldDifference("angle", _show(step.angle), _show(truth.angle)))
     return tuple(differences)
+
+
+def _optional_and_left_out(step: Step, name: str, ours: str | None, theirs: str | None) -> bool:
+    """An optional object left out on one side agrees: ``Release('right')`` releases what it holds."""
+    param = SKILLS_BY_NAME[step.skill].param(name) if step.skill in SKILLS_BY_NAME else None
+    return param is not None and not param.required and (ours is None or theirs is None)
 
 
 def steps_match(step: Step, truth: Step, aliases: Aliases = None) -> bool:
