@@ -17,6 +17,8 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
+	$(BIN)/com synth open_bottle demo-out --seed 0
+	$(BIN)/com inspect demo-out/open_bottle-0000 --plot demo-out/timeline.png
 	$(BIN)/com force tests/data/myo-emg/10000-1/7.txt --kind emg --rate 200 --channels 8 \
 		--plot demo-out/force-myo-fist.png
 

@@ -79,7 +79,10 @@ def inspect(
         from chain_of_modality.demo.folder import load_demo
         from chain_of_modality.viz.timeline import plot_demo_timeline
 
-        with load_demo(demo) as loaded:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the report above has said them
+            loaded = load_demo(demo)
+        with loaded:
             plot_demo_timeline(loaded, plot)
         _err.print(f"wrote {plot}")
 
@@ -139,7 +142,9 @@ def force(
             duration = len(signal.values) / signal.fps
             _out.print(f"[bold]{path}[/bold]: {file_kind}, {duration:.1f} s, {len(events)} force events")
             for i, e in enumerate(events, 1):
-                _out.print(f"  {i:2d}. {e.start:7.2f}-{e.end:7.2f} s  peak {e.peak:.2f}  {e.tier}")
+                _out.print(
+                    f"  {i:2d}. {e.start:7.2f}-{e.end:7.2f} s  peak {e.peak:.2f}  held {e.held:.2f}  {e.tier}"
+                )
     if plot is not None:
         from chain_of_modality.viz.timeline import plot_force_signals
 

@@ -29,13 +29,16 @@ class ForceEvent:
         start: onset time [s] on the video clock.
         end: offset time [s].
         peak: peak force in [0, 1].
-        tier: force tier of the peak (light < 0.34 <= medium < 0.67 <= firm).
+        tier: force tier of the held force (light < 0.34 <= medium < 0.67 <= firm).
+        held: the force held in [0, 1], which the tier is judged by: below the peak where a
+            contraction's onset burst overshoots what the muscle then holds; the peak for a hit.
     """
 
     start: float
     end: float
     peak: float
     tier: Tier
+    held: float | None = None
 
 
 def tier_of(peak: float) -> Tier:
@@ -70,8 +73,9 @@ def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
         detector, source = detect_hits, (force.onsets or _frame_onsets(force),)
     _check_options(detector, options)
     return [
-        ForceEvent(span.start, span.end, span.peak, tier_of(span.peak if span.level is None else span.level))
+        ForceEvent(span.start, span.end, span.peak, tier_of(held), held)
         for span in detector(*source, **options)
+        for held in [span.peak if span.level is None else span.level]
     ]
 
 
