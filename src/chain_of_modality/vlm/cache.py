@@ -59,7 +59,7 @@ class ResponseCache:
     """
 
     def __init__(self, path: str | os.PathLike[str], *, busy_timeout_s: float = 30.0) -> None:
-        self.path = Path(path)
+        self.path = Path(path).expanduser()
         self.busy_timeout_s = busy_timeout_s
         self._local = threading.local()
         self._connection()  # fail now, not at the first model call
