@@ -129,3 +129,22 @@ def test_the_detector_counts_the_plans_force_steps(task_name, noise):
     results = [_detected_and_expected(task_name, seed, noise) for seed in AGREEMENT_SEEDS]
     exact = sum(found == expected for found, expected in results)
     assert exact >= MIN_AGREEMENT[noise] * len(results), results
+
+
+@pytest.mark.parametrize("noise", ["low", "medium", "high"])
+def test_every_task_is_sensed_at_every_noise_level(noise):
+    for task_name in sorted(TASKS):
+        task = get_task(task_name)
+        streams = dict(zip(_STREAMS, np.random.default_rng(0).spawn(len(_STREAMS)), strict=True))
+        performance = task.perform(task.variation(streams["variation"]), streams["performance"])
+        sensors = sense(performance, streams["emg"], streams["audio"], noise)
+        n = int(round(performance.duration * MYO_RATE)) + 1
+        assert sensors.emg.shape == (n, 8) and np.abs(sensors.emg).max() <= 128
+        assert sensors.emg_scale > 0 and len(sensors.emg_lines) == n
+        assert np.isfinite(sensors.audio).all() and np.abs(sensors.audio).max() <= 1.0
+
+
+def test_a_noisy_demo_is_still_a_usable_demo(tmp_path):
+    options = SynthOptions(size=SMALL, noise="high", duration_scale=0.5)
+    path = generate_demo("press_cube", tmp_path / "noisy", seed=2, options=options)
+    assert validate_demo(path) == []

@@ -22,6 +22,9 @@ _ROBUST_MAX_PERCENTILE = 99.0
 # measures 20-60 floors on the Myo (8-bit); a recording with no contraction at all (rest only) then
 # stays low instead of having its own noise stretched to full force.
 _MIN_FULL_SCALE = 20.0
+# A maximal squeeze holds at least this many noise floors (14 dB) even on a noisy armband; less
+# means the calibration recording holds no real contraction.
+_MIN_CALIBRATION = 5.0
 # Audio: the loudest moment is force 1 and DEFAULT_DB_RANGE dB under it is force 0, linear in dB, so
 # each tier (light < 0.34 <= medium < 0.67 <= firm) is a 7 dB band: firm hits lie within 7 dB of the
 # loudest, medium ones 7-14 dB under it, light ones more than 14 dB under it. Hit sound grows steeply
@@ -155,10 +158,10 @@ def emg_full_scale(samples: np.ndarray, rate: float) -> float:
     """
     activation = _emg.held_level(_emg.emg_activation(samples, rate), rate)
     full = float(np.percentile(activation, _ROBUST_MAX_PERCENTILE))
-    if full < _MIN_FULL_SCALE:
+    if full < _MIN_CALIBRATION:
         raise SignalError(
-            f"calibration EMG peaks at {full:.1f} noise floors, under the {_MIN_FULL_SCALE:g} of any real "
-            "maximal contraction: record a hard squeeze with rest before and after"
+            f"calibration EMG holds at most {full:.1f} noise floors, under the {_MIN_CALIBRATION:g} of any "
+            "real maximal contraction: record a hard squeeze with rest before and after"
         )
     return full
 
