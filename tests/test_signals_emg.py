@@ -287,5 +287,5 @@ def test_bad_scale_is_refused():
     samples = np.random.default_rng(11).standard_normal((2000, 8))
     with pytest.raises(SignalError, match="EMG scale must be a positive number"):
         emg_force(samples, 200.0, FPS, scale=0.0)
-    with pytest.raises(SignalError, match="calibration EMG peaks at"):
+    with pytest.raises(SignalError, match="calibration EMG holds at most"):
         emg_full_scale(samples, 200.0)
