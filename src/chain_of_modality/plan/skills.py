@@ -61,7 +61,7 @@ SKILLS: tuple[Skill, ...] = (
             Param("target", "name", True, "scene object to move the hand to"),
             _force(False, "contact force when pushing against the target"),
         ),
-        "move the hand to an object; with a force, push against it (e.g. to reorient a held object)",
+        "move the hand to an object; with a force, push against it",
     ),
     Skill(
         "Grasp",
@@ -96,7 +96,7 @@ SKILLS: tuple[Skill, ...] = (
     Skill(
         "Hit",
         (_ARM, _object(True, "object struck"), _force(True, "strike force (loudness)")),
-        "strike an object once, e.g. a drum",
+        "strike an object once",
     ),
     Skill(
         "Wipe",

@@ -1,0 +1,351 @@
+"""The built-in reasoner: Chain-of-Modality without a model, deterministic and offline.
+
+It follows the chain's stage order and writes the same stage analyses as the prompt example teaches
+(rendered by :mod:`~chain_of_modality.reasoning.analysis_text`):
+
+1. **force** (:func:`force_stage`): the force events of the EMG or the sound, with their tiers;
+2. **hand** (:func:`hand_stage`): for each event, which hand acts and how (grasp, release, twist,
+   press, hit, wipe, move, push), from the fingertips (:mod:`~chain_of_modality.reasoning.builtin_hand`);
+   without force, by hand motion alone;
+3. **image** (:func:`image_stage`): which object each acting hand is at, from the demo's object
+   masks at the action's key frame (synthetic demos have masks; naming objects in raw video needs a
+   model backend, so without masks objects stay unnamed);
+4. **final** (:func:`final_stage`): the plan.
+
+It never reads ``plan.json`` or ``synth.json`` and knows no task: every rule is about signals.
+With fewer modalities it says what it cannot know and leaves it out or at a stated default.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from chain_of_modality.demo.folder import MultimodalDemo
+from chain_of_modality.plan.schema import Step, TaskPlan
+from chain_of_modality.reasoning.analysis_text import (
+    Findings,
+    ForceFinding,
+    HandFinding,
+    ObjectFinding,
+    render_plan,
+    render_stage,
+)
+from chain_of_modality.reasoning.builtin_hand import actions_from_motion, actions_with_force, hand_traces
+from chain_of_modality.reasoning.config import MODALITY_ORDER, AnalysisConfig
+from chain_of_modality.reasoning.errors import MissingModalityError
+from chain_of_modality.signals import detect_force_events
+
+UNMEASURED_FORCE = 50.0
+"""Force [0-100] of an action whose force no sensor measured: the middle of the scale, stated as such."""
+
+BRACING_FORCE = 85.0
+"""Force [0-100] of an unmeasured grasp that holds an object steady while the other hand works on it:
+a brace must resist the other hand's push and torque, a firm grip (the firm tier's centre)."""
+
+FINAL_STAGE = "final"
+
+_PERSON_LABELS = frozenset({"left_hand", "right_hand", "left_arm", "right_arm", "person", "table"})
+_SEARCH_FRACTION = 0.08  # objects within this share of the image width from the grip point count
+_SOUND_MIN_INTERVAL_S = 0.25  # [s] one strike: raise, swing and rebound take at least this long
+_UNNAMED = "unnamed_object"  # a skill that needs an object name, when no image names it
+_TIER_FORCE = {"light": 20.0, "medium": 50.0, "firm": 85.0}
+
+
+@dataclass(frozen=True)
+class BuiltinAnalysis:
+    """What the built-in reasoner produced for one demo.
+
+    Attributes:
+        plan: the plan.
+        findings: the structured findings of every stage.
+        stages: each stage's analysis text (``force``, ``hand``, ``image``, ``final``).
+        notes: what it could not know with the modalities given, one line each.
+    """
+
+    plan: TaskPlan
+    findings: Findings
+    stages: dict[str, str]
+    notes: tuple[str, ...] = field(default=())
+
+
+def force_stage(demo: MultimodalDemo) -> list[ForceFinding]:
+    """The force events of the demo, one finding each (tier by the force held).
+
+    Sounds closer than :data:`_SOUND_MIN_INTERVAL_S` are one strike (its ring or rebound).
+
+    Raises:
+        MissingModalityError: the demo records no force.
+    """
+    signal = demo.force()
+    if signal is None:
+        raise MissingModalityError(f"{demo.path.name}: the demo has no EMG or sound: analyse without force")
+    options = {"min_interval_s": _SOUND_MIN_INTERVAL_S} if signal.kind == "audio" else {}
+    return [ForceFinding.of_event(event) for event in detect_force_events(signal, **options)]
+
+
+def hand_stage(demo: MultimodalDemo, force: Sequence[ForceFinding] | None) -> list[HandFinding]:
+    """The hand actions, tied to the force events when there are any (None: without force).
+
+    Raises:
+        MissingModalityError: the demo has no fingertip tracks.
+    """
+    if demo.hands is None:
+        raise MissingModalityError(f"{demo.path.name}: no hands.json: run `com hands` first")
+    traces = hand_traces(demo.hands)
+    mirrored = demo.manifest.mirrored
+    if force is None:
+        actions = [a for trace in traces.values() for a in actions_from_motion(trace, mirrored)]
+        return sorted(actions, key=lambda a: a.start)
+    return actions_with_force(
+        traces, list(force), force_kind=_force_kind(demo), armband=demo.manifest.armband, mirrored=mirrored
+    )
+
+
+def image_stage(
+    demo: MultimodalDemo, hands: Sequence[HandFinding], *, with_hand_pose: bool = True
+) -> list[ObjectFinding]:
+    """The object each hand action is at, from the object masks at its key frame.
+
+    The grip point (midpoint of thumb and middle tips) of the acting hand at the key frame (a
+    grasp's closing, a press's or hit's contact, a move's or push's arrival) is searched for the
+    nearest object label, the demonstrator's body and the table left out; a twist or release acts
+    on what the hand holds; a wipe's surface and a move's target are the nearest object other than
+    the one held. Without hand pose (``with_hand_pose`` False, or no tracks) the centre of the
+    hand's own mask stands in for the grip point, searched twice as far (the grip is at the mask's edge).
+
+    Returns:
+        One finding per hand action, in order; empty when the demo has no masks.
+    """
+    if demo.masks is None:
+        return []
+    traces = hand_traces(demo.hands) if demo.hands is not None and with_hand_pose else None
+    reach = 1.0 if traces is not None else 2.0
+    findings = []
+    held: dict[str, str | None] = {}
+    for index, action in enumerate(hands):
+        key_time = (
+            action.end if action.action in ("grasp", "move", "push") else (action.start + action.end) / 2
+        )
+        frame = min(max(int(round(key_time * demo.fps)), 0), demo.masks.n_frames - 1)
+        point = (
+            traces[action.arm].point(key_time)
+            if traces is not None
+            else _hand_mask_point(demo, frame, action.arm)
+        )
+        holding = held.get(action.arm)
+        if action.action in ("twist", "release"):
+            found = ObjectFinding(index, holding)
+        elif action.action in ("move", "push"):
+            found = ObjectFinding(index, holding, _object_near(demo, frame, point, reach, exclude=holding))
+        elif action.action == "wipe":
+            found = ObjectFinding(
+                index, _object_near(demo, frame, point, reach, exclude=holding, largest=True)
+            )
+        else:
+            found = ObjectFinding(index, _object_near(demo, frame, point, reach))
+        if action.action == "grasp":
+            held[action.arm] = found.object
+        elif action.action == "release":
+            held.pop(action.arm, None)
+        findings.append(found)
+    return findings
+
+
+def final_stage(findings: Findings) -> TaskPlan:
+    """The plan from the findings: one step per hand action.
+
+    Forces: an action inside a force event takes its tier's centre (light 20, medium 50, firm 85),
+    the value the tier stands for (the event's level is noisy within a tier; the tier is what the
+    force stage reads reliably). An unmeasured grasp that holds to the end while the other hand
+    works is a brace (:data:`BRACING_FORCE`); any other unmeasured force is :data:`UNMEASURED_FORCE`.
+    """
+    objects = {finding.action_index: finding for finding in findings.objects}
+    steps = []
+    held: dict[str, str | None] = {}
+    for index, action in enumerate(findings.hands):
+        found = objects.get(index, ObjectFinding(index))
+        force = _force_of(findings, index)
+        name = found.object
+        if action.action == "grasp":
+            steps.append(Step(skill="Grasp", arm=action.arm, object=name, force=force))
+            held[action.arm] = name
+        elif action.action == "release":
+            steps.append(Step(skill="Release", arm=action.arm, object=held.pop(action.arm, None) or name))
+        elif action.action == "twist":
+            direction = action.direction or "counterclockwise"
+            steps.append(Step(skill="Twist", arm=action.arm, direction=direction, angle=action.angle or 90.0))
+        elif action.action in ("press", "hit", "wipe"):
+            skill = {"press": "Press", "hit": "Hit", "wipe": "Wipe"}[action.action]
+            direction = action.direction if action.action == "wipe" else None
+            steps.append(
+                Step(skill=skill, arm=action.arm, object=name or _UNNAMED, force=force, direction=direction)
+            )
+        elif action.action == "push":
+            steps.append(Step(skill="Insert", arm=action.arm, target=found.target or _UNNAMED, force=force))
+        else:
+            in_event = action.event_index is not None
+            steps.append(
+                Step(
+                    skill="Move_to",
+                    arm=action.arm,
+                    target=found.target or _UNNAMED,
+                    force=force if in_event else None,
+                )
+            )
+    return TaskPlan(
+        steps=tuple(_span(step, action) for step, action in zip(steps, findings.hands, strict=True))
+    )
+
+
+class BuiltinReasoner:
+    """Chain-of-Modality by signal processing: the offline default backend.
+
+    The strategy of the config does not apply (one deterministic analyser); its modalities do:
+    a modality left out is not read, and the stage texts say what that leaves unknown.
+    """
+
+    name = "builtin"
+
+    def analyze(self, demo: MultimodalDemo, config: AnalysisConfig | None = None) -> BuiltinAnalysis:
+        """Analyse one demo with the modalities of ``config``.
+
+        Raises:
+            MissingModalityError: ``config`` asks for a modality the demo lacks.
+        """
+        modalities = (config or AnalysisConfig()).modalities
+        notes = []
+        force = force_stage(demo) if "force" in modalities else None
+        force_kind = _force_kind(demo)
+        if force is None:
+            notes.append(f"No force analysed: every force is the unmeasured default {UNMEASURED_FORCE:g}.")
+        if "hand" in modalities:
+            hands = hand_stage(demo, force)
+        elif force is not None:
+            hands = _actions_without_hands(force, force_kind, demo)
+            notes.append("No hand pose analysed: each force event is read as one action of the hand at it.")
+        else:
+            hands = []
+            notes.append("No hand pose and no force analysed: no action can be told from frames alone.")
+        if "image" in modalities and demo.masks is None:
+            notes.append(
+                "The demo has no object masks: naming objects in raw video needs a model backend; "
+                "objects stay unnamed."
+            )
+        with_pose = "hand" in modalities
+        objects = image_stage(demo, hands, with_hand_pose=with_pose) if "image" in modalities else []
+        if "image" not in modalities:
+            notes.append("No images analysed: objects stay unnamed.")
+        armband = demo.manifest.armband if force_kind == "emg" else None
+        findings = Findings(force_kind, armband, tuple(force or ()), tuple(hands), tuple(objects))
+        plan = final_stage(findings)
+        stages = {}
+        for i, modality in enumerate(m for m in MODALITY_ORDER if m in modalities):
+            stages[modality] = render_stage(modality, findings, known=modalities[:i])
+        if "image" in modalities and demo.masks is None:
+            stages["image"] = notes[-1]
+        text = render_plan(plan)
+        stages[FINAL_STAGE] = "\n".join([*notes, text]) if notes else text
+        return BuiltinAnalysis(plan, findings, stages, tuple(notes))
+
+
+def _force_kind(demo: MultimodalDemo) -> str:
+    return "audio" if demo.manifest.force_source == "audio" else "emg"
+
+
+def _force_of(findings: Findings, index: int) -> float:
+    action = findings.hands[index]
+    if action.event_index is not None:
+        return _TIER_FORCE[findings.force[action.event_index].tier]
+    if action.action == "grasp" and _braces(findings, index):
+        return BRACING_FORCE
+    return UNMEASURED_FORCE
+
+
+def _braces(findings: Findings, index: int) -> bool:
+    """Whether a grasp is never released and the other hand acts while it holds (a brace)."""
+    grasp = findings.hands[index]
+    later = findings.hands[index + 1 :]
+    released = any(a.arm == grasp.arm and a.action == "release" for a in later)
+    others = sum(a.arm != grasp.arm for a in later)
+    return not released and others >= 2
+
+
+def _span(step: Step, action: HandFinding) -> Step:
+    return step.model_copy(update={"start": round(action.start, 3), "end": round(action.end, 3)})
+
+
+def _actions_without_hands(
+    force: Sequence[ForceFinding], force_kind: str, demo: MultimodalDemo
+) -> list[HandFinding]:
+    """Without hand pose: each force event is one action of the armband arm (EMG) or a hit (sound)."""
+    arm = demo.manifest.armband or "right"
+    action = "hit" if force_kind == "audio" else "grasp"
+    return [HandFinding(arm, action, f.start, f.end, i) for i, f in enumerate(force)]
+
+
+def _hand_mask_point(demo: MultimodalDemo, frame: int, arm: str) -> np.ndarray:
+    """(2,) centroid [px] of the hand's own mask in ``frame``: where the hand is without tracks."""
+    name = f"{arm}_hand"
+    if demo.masks is None or name not in demo.masks.ids:
+        return np.full(2, np.nan)
+    rows, cols = np.nonzero(demo.masks.mask(frame, name))
+    if not len(rows):
+        return np.full(2, np.nan)
+    return np.array([cols.mean(), rows.mean()])
+
+
+def _object_near(
+    demo: MultimodalDemo,
+    frame: int,
+    point: np.ndarray,
+    reach: float,
+    *,
+    exclude: str | None = None,
+    largest: bool = False,
+) -> str | None:
+    """The object label nearest ``point`` in ``frame`` (or the one covering most of its surroundings).
+
+    Only labels within ``reach`` times :data:`_SEARCH_FRACTION` of the image width count; the
+    demonstrator and the table never do (the table is under everything).
+    """
+    if demo.masks is None or not np.all(np.isfinite(point)):
+        return None
+    labels = demo.masks.labels(frame)
+    radius = reach * _SEARCH_FRACTION * demo.masks.width
+    x0, y0 = int(max(point[0] - radius, 0)), int(max(point[1] - radius, 0))
+    x1, y1 = (
+        int(min(point[0] + radius + 1, demo.masks.width)),
+        int(min(point[1] + radius + 1, demo.masks.height)),
+    )
+    window = labels[y0:y1, x0:x1]
+    if window.size == 0:
+        return None
+    ys, xs = np.mgrid[y0:y1, x0:x1]
+    distance = np.hypot(xs - point[0], ys - point[1])
+    best, best_score = None, math.inf
+    for name, label in demo.masks.ids.items():
+        if name in _PERSON_LABELS or name == exclude:
+            continue
+        inside = (window == label) & (distance <= radius)
+        if not inside.any():
+            continue
+        score = -float(inside.sum()) if largest else float(distance[inside].min())
+        if score < best_score:
+            best, best_score = name, score
+    return best
+
+
+__all__ = [
+    "BRACING_FORCE",
+    "UNMEASURED_FORCE",
+    "BuiltinAnalysis",
+    "BuiltinReasoner",
+    "final_stage",
+    "force_stage",
+    "hand_stage",
+    "image_stage",
+]

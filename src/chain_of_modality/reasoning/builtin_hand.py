@@ -1,0 +1,467 @@
+"""Hand stage of the built-in reasoner: hand actions from fingertip kinematics, with or without force events.
+
+Each rule reads one physical trace of a hand (see :class:`HandTrace`):
+
+- a **grasp** is the thumb-middle aperture closing on something (it falls by a good part of the
+  open hand's span); a **release** is it opening again while the hand holds something;
+- a **twist** is the thumb-to-middle vector turning: a wrist rotation turns the line between the
+  two fingertips with it, in the same sense as seen from above; a camera in front of the table
+  (chest or tripod, not mirrored) sees a counterclockwise turn from above as counterclockwise on
+  screen, so the sign of the on-screen rotation is the twist's sense (flipped for a mirrored view);
+- a **travel** is the grip point carried a long way (a tenth of the image or more); travels of a
+  holding hand that go back and forth are **wipe** strokes (wiping reciprocates), a single travel
+  carries the held object to a target (**move**, or **push** when it is the last one: the object is
+  pushed into the place it stays);
+- a **press** is a contraction with the hand open and in place (fingertips pushed into something);
+  a **hit** is an impact heard while a hand swings down fast.
+
+With force events (Chain-of-Modality: the hand stage builds on the force stage) each event of the
+armband arm (EMG) or each sound (audio) is read as one action, and the moments between events are
+searched for force-free actions (an open hand turning back, a release). Without force, every hand
+is segmented by its motion alone; the hand without an armband always is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from chain_of_modality.hands.features import hand_motion
+from chain_of_modality.hands.tracks import HANDS, HandTracks, fill_gaps
+from chain_of_modality.reasoning.analysis_text import ForceFinding, HandFinding
+
+MIN_TWIST_DEG = 45.0
+"""Smallest wrist rotation [deg] read as a twist: the plan metric's angle tolerance, below which a
+turn is as likely tracker drift as a deliberate twist."""
+
+_SMOOTHING_S = 0.1  # [s] fingertip smoothing: tracker jitter is faster than any hand action
+_MAX_GAP_S = 0.5  # [s] tracker dropouts shorter than this are interpolated over
+_CLOSE_FRACTION = 0.8  # a grasp: the aperture falls below this share of the open hand's
+_CLOSED_FRACTION = 0.5  # without force, a hand is closed below this share of its open aperture
+_OPEN_FACTOR = 1.5  # a release: the aperture grows by at least this factor
+_GRASP_LOOK_S = (0.8, 0.8)  # [s] before / after an event onset, where its grasp happens
+_RELEASE_LOOK_S = (0.5, 0.7)  # [s] before / after an event end, where its release happens
+_TRAVEL_FRACTION = 0.12  # a travel: the grip point moves this share of the image width or more
+_DIP_FRACTION = 0.03  # a press or strike without force: the grip point dips this share of the width
+_STRIKE_SPEED_FRACTION = 0.6  # [image widths / s] a hit swings down at least this fast
+_STRIKE_LOOK_S = 0.3  # [s] before a sound, where the striking hand swings
+_ROTATION_RATE_DEG_S = 60.0  # a twist turns at least this fast, throughout
+_FAST_ROTATION_DEG_S = 150.0  # aperture changes during turns this fast are foreshortening
+_MERGE_GAP_S = 0.15  # [s] rotation runs closer than this are one twist
+_MIN_HOLD_S = 0.4  # [s] a motion-only grasp holds at least this long
+_BRACE_MIN_S = 2.0  # [s] a hold this long steadies an object for the other hand
+_TWIST_NEAR_GRIP_S = 1.0  # [s] without force, a turn counts while holding or just after letting go
+
+
+@dataclass(frozen=True)
+class HandTrace:
+    """One hand's kinematics on the frame clock, tracker gaps up to half a second filled.
+
+    Attributes:
+        side: ``left`` or ``right``.
+        times: (n,) [s].
+        aperture: (n,) thumb tip to middle fingertip distance [px], NaN unseen.
+        angle: (n,) unwrapped angle of the thumb-to-middle vector [deg], counterclockwise on
+            screen positive.
+        centre: (n, 2) grip point, the midpoint of the two tips [px], NaN unseen.
+        width: image width [px], the scale of every distance rule.
+    """
+
+    side: str
+    times: np.ndarray
+    aperture: np.ndarray
+    angle: np.ndarray
+    centre: np.ndarray
+    width: int
+
+    def window(self, start: float, end: float) -> np.ndarray:
+        """(n,) bool: frames within [start, end] [s]."""
+        return (self.times >= start) & (self.times <= end)
+
+    def extreme(self, values: np.ndarray, start: float, end: float, kind: str) -> float:
+        """``max``/``min``/``median`` of ``values`` over the seen frames in [start, end]; NaN if none."""
+        chosen = values[self.window(start, end)]
+        chosen = chosen[np.isfinite(chosen)]
+        if not len(chosen):
+            return math.nan
+        return float({"max": np.max, "min": np.min, "median": np.median}[kind](chosen))
+
+    def point(self, time: float) -> np.ndarray:
+        """(2,) grip point [px] at the seen frame nearest ``time``; NaN if the hand is never seen."""
+        seen = np.flatnonzero(np.isfinite(self.centre[:, 0]))
+        if not len(seen):
+            return np.full(2, np.nan)
+        return self.centre[seen[np.argmin(np.abs(self.times[seen] - time))]]
+
+    def displacement(self, start: float, end: float) -> np.ndarray:
+        """(2,) grip-point travel [px] from ``start`` to ``end`` (nearest seen frames)."""
+        return self.point(end) - self.point(start)
+
+    def rotation(self, start: float, end: float) -> float:
+        """Net turn of the thumb-to-middle vector [deg] from the first to the last seen frame in the span."""
+        frames = np.flatnonzero(self.window(start, end) & np.isfinite(self.angle))
+        return math.nan if len(frames) < 2 else float(self.angle[frames[-1]] - self.angle[frames[0]])
+
+
+def hand_traces(tracks: HandTracks) -> dict[str, HandTrace]:
+    """The :class:`HandTrace` of each hand."""
+    filled = fill_gaps(tracks, _MAX_GAP_S)
+    traces = {}
+    for h, side in enumerate(HANDS):
+        motion = hand_motion(filled, side, smoothing_s=_SMOOTHING_S)
+        centre = _smoothed(filled.points[:, h].mean(axis=1), _SMOOTHING_S * filled.fps)
+        traces[side] = HandTrace(
+            side, filled.times, motion.aperture_px, motion.angle_deg, centre, tracks.width
+        )
+    return traces
+
+
+@dataclass(frozen=True)
+class _EventReading:
+    """What one hand does during one force event (times [s], distances [px])."""
+
+    closes: bool
+    opens: bool
+    travel: np.ndarray
+    rotation: float
+
+    def travels(self, width: int) -> bool:
+        return bool(np.hypot(*self.travel) >= _TRAVEL_FRACTION * width)
+
+
+def actions_with_force(
+    traces: dict[str, HandTrace],
+    force: list[ForceFinding],
+    *,
+    force_kind: str,
+    armband: str | None,
+    mirrored: bool = False,
+) -> list[HandFinding]:
+    """Hand actions read event by event (Chain-of-Modality's hand stage after its force stage).
+
+    Args:
+        traces: both hands' kinematics.
+        force: the force stage's events.
+        force_kind: ``emg`` (the events are the armband arm's contractions) or ``audio`` (sounds,
+            made by either hand).
+        armband: the arm wearing the EMG armband; None: unknown (taken as the hand that moves
+            most during the events).
+        mirrored: the video is mirrored (a selfie view): on-screen left/right and turning sense flip.
+
+    Returns:
+        The actions of both hands, in time order.
+    """
+    if force_kind == "audio":
+        actions = [_strike(traces, event, i, mirrored) for i, event in enumerate(force)]
+        return sorted(actions, key=lambda a: a.start)
+    arm = armband or _busiest_hand(traces, force)
+    actions = _armband_actions(traces[arm], force, mirrored)
+    for side in HANDS:
+        if side != arm:
+            actions += _braces_from_motion(traces[side])
+    return sorted(actions, key=lambda a: a.start)
+
+
+def _braces_from_motion(trace: HandTrace) -> list[HandFinding]:
+    """The hand without an armband, beside a measured one: only its long holds (grasps kept for seconds).
+
+    Its brief motions are not read: without its own force they cannot be told from reaching and
+    adjusting, and a wrong action costs more than a missing one.
+    """
+    return [
+        HandFinding(trace.side, "grasp", max(start - 0.3, 0.0), start)
+        for start, end in _grip_spans(trace)
+        if end - start >= _BRACE_MIN_S
+    ]
+
+
+def actions_from_motion(trace: HandTrace, mirrored: bool = False) -> list[HandFinding]:
+    """One hand's actions from its motion alone: grip closings and openings, turns, dips, travels.
+
+    Used without force (the hand stage segments by hand motion only) and for the hand without an
+    armband. Aperture changes during fast turns are left out: a turning grip seen edge-on looks
+    closed (foreshortening), though the fingers do not move.
+    """
+    actions: list[HandFinding] = []
+    grips = _grip_spans(trace)
+    for start, end in grips:
+        actions.append(HandFinding(trace.side, "grasp", max(start - 0.3, 0.0), start))
+        if end < trace.times[-1]:
+            actions.append(HandFinding(trace.side, "release", end, end + 0.3))
+    for start, end, rotation in _rotation_runs(trace):
+        near_grip = any(s - _TWIST_NEAR_GRIP_S <= start and end <= e + _TWIST_NEAR_GRIP_S for s, e in grips)
+        if near_grip:
+            actions.append(_twist(trace.side, start, end, rotation, None, mirrored))
+    travels = [
+        (start, end)
+        for start, end in grips
+        if np.hypot(*trace.displacement(start, end)) >= _TRAVEL_FRACTION * trace.width
+    ]
+    for start, end in travels:
+        actions.append(
+            HandFinding(
+                trace.side, "move", start, end, direction=_side_of(trace.displacement(start, end), mirrored)
+            )
+        )
+    for start, bottom, end, speed in _dips(trace):
+        if any(s <= bottom <= e for s, e in grips):
+            continue
+        strike = speed >= _STRIKE_SPEED_FRACTION * trace.width
+        actions.append(HandFinding(trace.side, "hit" if strike else "press", start, end))
+    return sorted(actions, key=lambda a: a.start)
+
+
+def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool) -> list[HandFinding]:
+    """The armband hand's actions: one reading per contraction, force-free actions between them.
+
+    A contraction of a hand that holds nothing and then carries something grasped it (nothing is
+    carried without a grip), even when the aperture hardly changes (a grip as wide as the open
+    hand); one whose grip closes and opens again without a turn or a carry is a press.
+    """
+    readings = [_read_event(trace, event) for event in force]
+    travels = [r.travels(trace.width) for r in readings]
+    grasps = _grasping_events(readings, travels)
+    strokes = _stroke_events(readings, travels, grasps)
+    transports = [i for i, moves in enumerate(travels) if moves and i not in strokes]
+    actions: list[HandFinding] = []
+    holding = False
+    for i, (event, reading) in enumerate(zip(force, readings, strict=True)):
+        grasped = i in grasps and not holding
+        twists = abs(reading.rotation) >= MIN_TWIST_DEG
+        if grasped and reading.opens and not twists and not travels[i]:
+            actions.append(HandFinding(trace.side, "press", event.start, event.end, i))
+            continue
+        if grasped:
+            actions.append(HandFinding(trace.side, "grasp", event.start, event.start + 0.3, i))
+            holding = True
+        if i in strokes:
+            actions.append(
+                HandFinding(trace.side, "wipe", event.start, event.end, i, _side_of(reading.travel, mirrored))
+            )
+        elif i in transports:
+            if not grasped:  # a new contraction of a holding hand tightens its grip first
+                actions.append(HandFinding(trace.side, "grasp", event.start, event.start + 0.3, i))
+            kind = "push" if i == transports[-1] and i != transports[0] else "move"
+            actions.append(HandFinding(trace.side, kind, event.start + 0.3, event.end, i))
+        elif holding and twists:
+            start = event.start + 0.3 if grasped else event.start
+            actions.append(_twist(trace.side, start, event.end, reading.rotation, i, mirrored))
+        elif not grasped:
+            actions.append(HandFinding(trace.side, "press", event.start, event.end, i))
+        if holding and reading.opens:
+            actions.append(HandFinding(trace.side, "release", event.end, event.end + 0.3, i))
+            holding = False
+        following = force[i + 1].start if i + 1 < len(force) else trace.times[-1]
+        between, holding = _between_events(trace, event.end, following, holding, mirrored)
+        actions += between
+    return actions
+
+
+def _grasping_events(readings: list[_EventReading], travels: list[bool]) -> set[int]:
+    """Events that begin with a grasp: the grip closes, or an empty hand starts to carry something."""
+    grasps, holding = set(), False
+    for i, reading in enumerate(readings):
+        if not holding and (reading.closes or travels[i]):
+            grasps.add(i)
+            holding = True
+        if reading.opens:
+            holding = False
+    return grasps
+
+
+def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
+    """How the hand's grip, place and angle change over one contraction."""
+    before, after = _GRASP_LOOK_S
+    open_before = trace.extreme(trace.aperture, event.start - before, event.start, "max")
+    closed_after = trace.extreme(trace.aperture, event.start, event.start + after, "min")
+    end_before, end_after = _RELEASE_LOOK_S
+    held = trace.extreme(trace.aperture, event.end - end_before, event.end, "min")
+    opened = trace.extreme(trace.aperture, event.end, event.end + end_after, "max")
+    return _EventReading(
+        closes=bool(closed_after < _CLOSE_FRACTION * open_before),
+        opens=bool(opened > _OPEN_FACTOR * held),
+        travel=trace.displacement(event.start, event.end),
+        rotation=trace.rotation(event.start, event.end),
+    )
+
+
+def _stroke_events(readings: list[_EventReading], travels: list[bool], grasps: set[int]) -> set[int]:
+    """Events that are wipe strokes: consecutive carries, none starting with a grasp, reversing sideways."""
+    strokes: set[int] = set()
+    for i in range(len(readings) - 1):
+        a, b = readings[i], readings[i + 1]
+        candidates = travels[i] and travels[i + 1] and not {i, i + 1} & grasps
+        if candidates and a.travel[0] * b.travel[0] < 0:
+            sideways = abs(a.travel[0]) > abs(a.travel[1]) and abs(b.travel[0]) > abs(b.travel[1])
+            if sideways:
+                strokes |= {i, i + 1}
+    return strokes
+
+
+def _between_events(
+    trace: HandTrace, start: float, end: float, holding: bool, mirrored: bool
+) -> tuple[list[HandFinding], bool]:
+    """Force-free actions between two contractions: an open hand turning back, a late release."""
+    actions = []
+    if not holding:
+        for run_start, run_end, rotation in _rotation_runs(trace, start, end):
+            actions.append(_twist(trace.side, run_start, run_end, rotation, None, mirrored))
+    else:
+        held = trace.extreme(trace.aperture, start - 0.5, start, "median")
+        opened = trace.extreme(trace.aperture, start, end, "max")
+        if opened > _OPEN_FACTOR * held:
+            frames = np.flatnonzero(trace.window(start, end) & (trace.aperture > _OPEN_FACTOR * held))
+            moment = float(trace.times[frames[0]])
+            actions.append(HandFinding(trace.side, "release", max(moment - 0.3, start), moment))
+            holding = False
+    return actions, holding
+
+
+def _strike(traces: dict[str, HandTrace], event: ForceFinding, index: int, mirrored: bool) -> HandFinding:
+    """A sound's action: a hit by the hand that swings fastest just before the sound (the striking one)."""
+    speeds = {side: _speed(trace, event.end - _STRIKE_LOOK_S, event.end) for side, trace in traces.items()}
+    known = {side: speed for side, speed in speeds.items() if math.isfinite(speed)}
+    side = max(known, key=known.__getitem__) if known else "right"
+    return HandFinding(side, "hit", event.start, event.end, index)
+
+
+def _speed(trace: HandTrace, start: float, end: float) -> float:
+    """Fastest speed of the grip point in [start, end] [px/s]; NaN where the hand is unseen."""
+    frames = trace.window(start, end)
+    velocity = np.hypot(*(np.gradient(trace.centre[:, axis], trace.times) for axis in range(2)))
+    chosen = velocity[frames]
+    chosen = chosen[np.isfinite(chosen)]
+    return float(chosen.max()) if len(chosen) else math.nan
+
+
+def _busiest_hand(traces: dict[str, HandTrace], force: list[ForceFinding]) -> str:
+    """The hand whose grip point travels most during the force events (the arm whose muscles work)."""
+
+    def path(trace: HandTrace) -> float:
+        steps = np.hypot(*np.diff(trace.centre, axis=0).T)
+        inside = np.zeros(len(steps), dtype=bool)
+        for event in force:
+            inside |= trace.window(event.start, event.end)[1:]
+        return float(np.nansum(steps[inside]))
+
+    return max(HANDS, key=lambda side: path(traces[side]))
+
+
+def _twist(
+    side: str, start: float, end: float, rotation: float, event: int | None, mirrored: bool
+) -> HandFinding:
+    counterclockwise = (rotation > 0) != mirrored
+    direction = "counterclockwise" if counterclockwise else "clockwise"
+    return HandFinding(side, "twist", start, end, event, direction, float(round(abs(rotation))))
+
+
+def _side_of(travel: np.ndarray, mirrored: bool) -> str:
+    """``right`` or ``left``: the sideways sense of a travel as the demonstrator sees it."""
+    return "right" if (travel[0] > 0) != mirrored else "left"
+
+
+def _grip_spans(trace: HandTrace) -> list[tuple[float, float]]:
+    """(closed, reopened) times [s] of each grip: the aperture below the close share of the open hand's.
+
+    The open hand's span is the aperture's 90th percentile; frames turning fast are skipped (a grip
+    seen edge-on looks closed); a grip shorter than ``_MIN_HOLD_S`` is a flicker of the tracker.
+    """
+    usable = np.isfinite(trace.aperture) & (
+        np.abs(np.gradient(trace.angle, trace.times)) < _FAST_ROTATION_DEG_S
+    )
+    if usable.sum() < 2:
+        return []
+    open_span = float(np.percentile(trace.aperture[usable], 90))
+    closed = usable & (trace.aperture < _CLOSED_FRACTION * open_span)
+    spans = []
+    for first, last in _runs(closed, trace.times, _MERGE_GAP_S * 2):
+        if trace.times[last] - trace.times[first] >= _MIN_HOLD_S:
+            spans.append((float(trace.times[first]), float(trace.times[last])))
+    return spans
+
+
+def _rotation_runs(
+    trace: HandTrace, start: float | None = None, end: float | None = None
+) -> list[tuple[float, float, float]]:
+    """(start, end, net rotation) of each sustained turn of at least :data:`MIN_TWIST_DEG`."""
+    rate = np.gradient(trace.angle, trace.times)
+    runs = []
+    for sign in (1.0, -1.0):
+        turning = np.isfinite(rate) & (sign * rate > _ROTATION_RATE_DEG_S)
+        if start is not None:
+            turning &= trace.window(start, end)
+        for first, last in _runs(turning, trace.times, _MERGE_GAP_S):
+            rotation = trace.rotation(float(trace.times[first]), float(trace.times[last]))
+            if abs(rotation) >= MIN_TWIST_DEG:
+                runs.append((float(trace.times[first]), float(trace.times[last]), rotation))
+    return sorted(runs)
+
+
+def _dips(trace: HandTrace) -> list[tuple[float, float, float, float]]:
+    """(start, bottom, end, fastest descent [px/s]) of each down-and-up dip of the grip point.
+
+    On a camera that looks down at the table, a hand lowered onto something moves down the
+    image (+y) and back up when lifted; a dip of a few percent of the image width is a press or
+    a strike, slower hand travel between places is not a dip (it does not come back up).
+    """
+    y = trace.centre[:, 1]
+    seen = np.flatnonzero(np.isfinite(y))
+    if len(seen) < 3:
+        return []
+    depth = _DIP_FRACTION * trace.width
+    velocity = np.gradient(y, trace.times)
+    dips = []
+    top = bottom = seen[0]
+    falling = False
+    for i in seen[1:]:
+        if not falling:
+            if y[i] < y[top]:
+                top = i
+            elif y[i] - y[top] >= depth:
+                falling, bottom = True, i
+        elif y[i] > y[bottom]:
+            bottom = i
+        elif y[bottom] - y[i] >= depth:
+            descent = velocity[top : bottom + 1]
+            dips.append(
+                (
+                    float(trace.times[top]),
+                    float(trace.times[bottom]),
+                    float(trace.times[i]),
+                    float(np.nanmax(descent)),
+                )
+            )
+            falling, top = False, i
+    return dips
+
+
+def _runs(mask: np.ndarray, times: np.ndarray, max_gap_s: float) -> list[tuple[int, int]]:
+    """(first, last) frame of each run of True, runs apart by at most ``max_gap_s`` joined."""
+    frames = np.flatnonzero(mask)
+    if not len(frames):
+        return []
+    runs = []
+    first = previous = frames[0]
+    for frame in frames[1:]:
+        if times[frame] - times[previous] > max_gap_s:
+            runs.append((int(first), int(previous)))
+            first = frame
+        previous = frame
+    runs.append((int(first), int(previous)))
+    return runs
+
+
+def _smoothed(points: np.ndarray, sigma_frames: float) -> np.ndarray:
+    """(n, 2) NaN-aware Gaussian smoothing of positions; unseen frames stay NaN."""
+    half = max(1, int(math.ceil(3 * sigma_frames)))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / max(sigma_frames, 1e-9)) ** 2)
+    out = np.full_like(points, np.nan, dtype=np.float64)
+    for axis in range(points.shape[1]):
+        values = points[:, axis]
+        known = np.isfinite(values)
+        weight = np.convolve(known.astype(float), kernel, mode="same")
+        total = np.convolve(np.where(known, values, 0.0), kernel, mode="same")
+        out[known, axis] = total[known] / weight[known]
+    return out

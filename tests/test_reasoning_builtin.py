@@ -1,0 +1,103 @@
+"""The built-in reasoner on small synthetic demos: plans, modality ablations, no peeking at the answer."""
+
+from __future__ import annotations
+
+import shutil
+import warnings
+
+import pytest
+
+from chain_of_modality.demo.folder import load_demo
+from chain_of_modality.plan import load_plan
+from chain_of_modality.plan.metrics import score_plans
+from chain_of_modality.reasoning.builtin import UNMEASURED_FORCE, BuiltinReasoner
+from chain_of_modality.reasoning.config import MODALITY_SETS, AnalysisConfig
+from chain_of_modality.synth.generate import SynthOptions, generate_demo
+from chain_of_modality.tasks import get_task
+
+_OPTIONS = SynthOptions(noise="low", size=(320, 240))
+_TASKS = ("insert_plug", "play_drum")
+
+
+@pytest.fixture(scope="module")
+def demos(tmp_path_factory):
+    """One small low-noise demo of each task in ``_TASKS`` (seed 0)."""
+    root = tmp_path_factory.mktemp("builtin")
+    return {task: generate_demo(task, root / task, seed=0, options=_OPTIONS) for task in _TASKS}
+
+
+def _analyze(path, modalities="all"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # synthetic EMG files carry a few malformed lines on purpose
+        with load_demo(path) as demo:
+            return BuiltinReasoner().analyze(demo, AnalysisConfig(modalities=MODALITY_SETS[modalities]))
+
+
+@pytest.mark.parametrize("task", _TASKS)
+def test_plan_matches_ground_truth(demos, task):
+    result = _analyze(demos[task])
+    score = score_plans(result.plan, load_plan(demos[task] / "plan.json"), get_task(task).aliases)
+    assert score.accuracy == 1, "\n".join(score.diff_lines())
+
+
+def test_same_plan_without_the_answer_files(demos, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(demos["insert_plug"], copy)
+    (copy / "plan.json").unlink()
+    (copy / "synth.json").unlink()
+    assert _analyze(copy).plan == _analyze(demos["insert_plug"]).plan
+
+
+def test_without_image_objects_stay_unnamed(demos):
+    result = _analyze(demos["insert_plug"], "no-image")
+    assert result.plan.steps, "the force and hand stages still find the actions"
+    assert all(step.object is None for step in result.plan.steps if step.skill == "Grasp")
+    assert {step.target for step in result.plan.steps if step.target} == {"unnamed_object"}
+    assert "image" not in result.stages
+    assert "objects stay unnamed" in result.stages["final"]
+    score = score_plans(
+        result.plan, load_plan(demos["insert_plug"] / "plan.json"), get_task("insert_plug").aliases
+    )
+    assert score.accuracy == 0
+
+
+def test_without_force_forces_are_the_stated_default(demos):
+    result = _analyze(demos["play_drum"], "no-force")
+    assert "force" not in result.stages
+    assert not result.findings.force
+    forces = {step.force for step in result.plan.steps if step.force is not None}
+    assert forces <= {UNMEASURED_FORCE, 85.0}
+    assert f"unmeasured default {UNMEASURED_FORCE:g}" in result.stages["final"]
+
+
+def test_without_hand_each_sound_is_one_hit(demos):
+    full, no_hand = _analyze(demos["play_drum"]), _analyze(demos["play_drum"], "no-hand")
+    assert [step.skill for step in no_hand.plan.steps] == ["Hit"] * len(full.findings.force)
+    assert "hand" not in no_hand.stages
+
+
+def test_image_only_says_it_cannot_segment_actions(demos):
+    result = _analyze(demos["play_drum"], "image")
+    assert not result.plan.steps
+    assert set(result.stages) == {"image", "final"}
+    assert "No force analysed" in result.stages["final"]
+
+
+def test_stage_texts_carry_the_findings(demos):
+    result = _analyze(demos["insert_plug"])
+    force_text, hand_text, image_text = (result.stages[s] for s in ("force", "hand", "image"))
+    assert f"{len(result.findings.force)} force events" in force_text
+    for event in result.findings.force:
+        assert f"{event.start:.2f}-{event.end:.2f} s: {event.tier}" in force_text
+    for action in result.findings.hands:
+        assert f"the {action.arm} hand" in hand_text
+    for found in result.findings.objects:
+        for name in (found.object, found.target):
+            if name:
+                assert name in image_text
+    assert result.plan.to_text() in result.stages["final"]
+
+
+def test_deterministic(demos):
+    first, second = _analyze(demos["play_drum"]), _analyze(demos["play_drum"])
+    assert first.plan == second.plan and first.stages == second.stages
