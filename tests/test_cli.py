@@ -165,3 +165,48 @@ def test_score_prints_accuracy_similarity_and_the_diff(tmp_path):
     report = json.loads(com("score", truth, truth, "--json").stdout)
     assert (report["accuracy"], report["similarity"]) == (1.0, 1.0)
     assert_user_error(com("score", tmp_path / "missing.json", truth), "missing.json")
+
+
+GOLDEN_DEMO = Path(__file__).parent / "golden" / "prompts" / "demo"
+
+
+def test_analyze_with_the_builtin_reasoner_prints_stages_and_writes_the_plan(tmp_path):
+    out = tmp_path / "plan.json"
+    result = com("analyze", GOLDEN_DEMO, "-o", out)
+    assert result.returncode == 0, result.stderr
+    for heading in ("== force ==", "== hand ==", "== image ==", "== plan =="):
+        assert heading in result.stdout
+    assert "Twist(arm='right', direction='counterclockwise'" in result.stdout
+    assert json.loads(out.read_text())["steps"]
+    summary = json.loads(com("analyze", GOLDEN_DEMO, "--json").stdout.splitlines()[-1])
+    assert summary["calls"] == 0 and summary["plan"] and set(summary["stages"]) >= {"force", "hand", "image"}
+
+
+def test_analyze_with_an_openai_compatible_server_and_its_cache(tmp_path, monkeypatch):
+    from fakes.openai_server import FakeOpenAI
+    from fakes.server import Answer, Refuse
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+    plan = "Final plan:\nGrasp(arm='right', object='cap', force=60)\nTwist('right', 'ccw', 180)\n"
+    args = ("analyze", GOLDEN_DEMO, "--vlm", "openai:local-vlm", "--json", "--max-retries", "0")
+    with FakeOpenAI() as server:
+        server.script(
+            Answer("force: two events"), Answer("hands: twist"), Answer("images: cap"), Answer(plan)
+        )
+        first = com(*args, "--base-url", server.base_url)
+        assert first.returncode == 0, first.stderr
+        result = json.loads(first.stdout.splitlines()[-1])
+        assert result["calls"] == 4 and result["cache_hits"] == 0 and result["tokens_in"] > 0
+        assert [s["skill"] for s in result["plan"]] == ["Grasp", "Twist"]
+        assert len(server.requests) == 4
+        again = json.loads(com(*args, "--base-url", server.base_url).stdout.splitlines()[-1])
+        assert again["cache_hits"] == 4 and len(server.requests) == 4  # nothing paid twice
+        server.script(Refuse())
+        refused = com(*args, "--base-url", server.base_url, "--no-cache")
+    assert_user_error(refused, "refus")
+
+
+def test_analyze_names_the_fix_for_a_missing_api_key(monkeypatch):
+    monkeypatch.delenv("OPENAI_API_KEY", raising=False)
+    assert_user_error(com("analyze", GOLDEN_DEMO, "--vlm", "openai:gpt-4o"), "OPENAI_API_KEY")

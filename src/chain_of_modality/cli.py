@@ -223,6 +223,98 @@ def score(
         _out.print(line, markup=False)
 
 
+def _default_cache() -> Path:
+    """Where model replies are cached: ``$XDG_CACHE_HOME/chain-of-modality/vlm.sqlite``."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "chain-of-modality" / "vlm.sqlite"
+
+
+@app.command()
+def analyze(
+    demo: Annotated[Path, typer.Argument(help="Demo folder to analyse.")],
+    vlm: Annotated[
+        str,
+        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
+    ] = "builtin",
+    base_url: Annotated[
+        str | None,
+        typer.Option("--base-url", help="OpenAI-compatible server, e.g. http://127.0.0.1:8000/v1."),
+    ] = None,
+    strategy: Annotated[
+        str, typer.Option("--strategy", help="com, merged, merged-sep, sep-merged or sep-sep.")
+    ] = "com",
+    modalities: Annotated[
+        str, typer.Option("--modalities", help="all, image, no-image, no-force, no-hand, or e.g. force,hand.")
+    ] = "all",
+    chain: Annotated[
+        str, typer.Option("--chain", help="CoM as a conversation (multi) or one request.")
+    ] = "multi",
+    hints: Annotated[
+        bool, typer.Option("--hints", help="Also give the model the detected force events and hand motions.")
+    ] = False,
+    frames: Annotated[int, typer.Option("--frames", min=1, help="Frames shown to the model.")] = 8,
+    frame_selection: Annotated[
+        str, typer.Option("--frame-selection", help="even, or at force-event boundaries (events).")
+    ] = "even",
+    out: Annotated[Path | None, typer.Option("-o", "--out", help="Write the plan as plan.json here.")] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
+    ] = False,
+    record: Annotated[
+        Path | None,
+        typer.Option("--record", help="Append every request and reply to this JSONL (for replay:)."),
+    ] = None,
+    timeout: Annotated[
+        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call [s].")
+    ] = 120.0,
+    max_retries: Annotated[int, typer.Option("--max-retries", min=0, help="Retries of a failed call.")] = 4,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+) -> None:
+    """Analyse a demonstration by Chain-of-Modality (or a baseline) and print the stages and the plan."""
+    from chain_of_modality.demo.folder import load_demo
+    from chain_of_modality.plan import save_plan
+    from chain_of_modality.reasoning import AnalysisConfig, analyze, parse_modalities
+
+    config = AnalysisConfig(
+        strategy=strategy,
+        modalities=parse_modalities(modalities),
+        chain=chain,
+        hints=hints,
+        frames=frames,
+        frame_selection=frame_selection,
+    )
+    backend = "builtin"
+    if vlm != "builtin":
+        from chain_of_modality.vlm import make_backend
+
+        backend = make_backend(
+            vlm,
+            base_url=base_url,
+            cache_path=None if no_cache else _default_cache(),
+            record=record,
+            timeout_s=timeout,
+            max_retries=max_retries,
+            env=os.environ,
+        )
+    with load_demo(demo) as loaded, _err.status(f"analysing {demo} with {vlm}"):
+        result = analyze(loaded, backend, config)
+    if out is not None:
+        save_plan(result.plan, out)
+    if as_json:
+        print(json.dumps(result.to_json()))
+        return
+    for stage, text in result.stages.items():
+        _out.print(f"[bold]== {stage} ==[/bold]")
+        _out.print(text, markup=False)
+    _out.print("[bold]== plan ==[/bold]")
+    _out.print(result.plan.to_text(), markup=False)
+    total = result.usage.total
+    _err.print(
+        f"{total.calls} model calls, {total.tokens_in} tokens in, {total.tokens_out} out, "
+        f"{total.cache_hits} cache hits; prompt {result.prompt_tokens} tokens"
+    )
+
+
 class Noise(StrEnum):
     """Sensor noise level of synthetic demos."""
 

@@ -34,6 +34,7 @@ from chain_of_modality.reasoning.analysis_text import (
     render_plan,
     render_stage,
 )
+from chain_of_modality.reasoning.analyze import AnalysisResult
 from chain_of_modality.reasoning.builtin_hand import actions_from_motion, actions_with_force, hand_traces
 from chain_of_modality.reasoning.config import MODALITY_ORDER, AnalysisConfig
 from chain_of_modality.reasoning.errors import MissingModalityError
@@ -56,19 +57,15 @@ _TIER_FORCE = {"light": 20.0, "medium": 50.0, "firm": 85.0}
 
 
 @dataclass(frozen=True)
-class BuiltinAnalysis:
-    """What the built-in reasoner produced for one demo.
+class BuiltinAnalysis(AnalysisResult):
+    """What the built-in reasoner produced for one demo: an analysis result without model calls.
 
     Attributes:
-        plan: the plan.
         findings: the structured findings of every stage.
-        stages: each stage's analysis text (``force``, ``hand``, ``image``, ``final``).
         notes: what it could not know with the modalities given, one line each.
     """
 
-    plan: TaskPlan
-    findings: Findings
-    stages: dict[str, str]
+    findings: Findings | None = None
     notes: tuple[str, ...] = field(default=())
 
 
@@ -249,7 +246,7 @@ class BuiltinReasoner:
             stages["image"] = notes[-1]
         text = render_plan(plan)
         stages[FINAL_STAGE] = "\n".join([*notes, text]) if notes else text
-        return BuiltinAnalysis(plan, findings, stages, tuple(notes))
+        return BuiltinAnalysis(plan=plan, stages=stages, findings=findings, notes=tuple(notes))
 
 
 def _force_kind(demo: MultimodalDemo) -> str:
