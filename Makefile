@@ -19,6 +19,8 @@ $(STAMP): pyproject.toml constraints.txt
 demo: $(STAMP)
 	$(BIN)/com synth open_bottle demo-out --seed 0
 	$(BIN)/com inspect demo-out/open_bottle-0000 --plot demo-out/timeline.png
+	$(BIN)/com analyze demo-out/open_bottle-0000 -o demo-out/plan.json
+	$(BIN)/com score demo-out/plan.json demo-out/open_bottle-0000/plan.json
 	$(BIN)/com force tests/data/myo-emg/10000-1/7.txt --kind emg --rate 200 --channels 8 \
 		--plot demo-out/force-myo-fist.png
 
