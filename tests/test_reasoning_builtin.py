@@ -101,3 +101,39 @@ def test_stage_texts_carry_the_findings(demos):
 def test_deterministic(demos):
     first, second = _analyze(demos["play_drum"]), _analyze(demos["play_drum"])
     assert first.plan == second.plan and first.stages == second.stages
+
+
+def _trace(aperture, x):
+    import numpy as np
+
+    from chain_of_modality.reasoning.builtin_hand import HandTrace
+
+    times = np.arange(len(aperture)) / 30.0
+    centre = np.stack([np.asarray(x, float), np.full(len(x), 240.0)], axis=1)
+    return HandTrace("right", times, np.asarray(aperture, float), np.zeros(len(x)), centre, 640)
+
+
+def test_a_grip_widening_while_carried_far_is_not_a_release():
+    from chain_of_modality.reasoning.builtin_hand import _opening
+
+    n = 30
+    widening = [25.0] * 10 + [25.0 + 1.8 * k for k in range(n - 10)]  # 25 -> 59 px: under 2.5 x
+    carried = [600.0 - 15 * k for k in range(n)]  # 450 px/s across the view
+    assert _opening(_trace(widening, carried), 0.0, 1.0, 25.0) is None
+    assert _opening(_trace(widening, [600.0] * n), 0.0, 1.0, 25.0) is not None  # at rest: let go
+
+
+def test_an_open_hand_turn_winds_back_the_last_twist_or_is_dropped():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin_hand import _wind_back
+
+    actions = [
+        HandFinding("right", "twist", 0.0, 1.0, None, "clockwise", 60.0),  # nothing to undo yet
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("right", "twist", 1.3, 2.0, 0, "counterclockwise", 180.0),
+        HandFinding("right", "release", 2.0, 2.3, 0),
+        HandFinding("right", "twist", 2.3, 3.0, None, "counterclockwise", 130.0),  # read foreshortened
+    ]
+    kept = _wind_back(actions)
+    assert [a.action for a in kept] == ["grasp", "twist", "release", "twist"]
+    assert (kept[-1].direction, kept[-1].angle) == ("clockwise", 180.0)

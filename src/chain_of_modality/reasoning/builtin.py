@@ -142,6 +142,9 @@ def image_stage(
             found = ObjectFinding(
                 index, _object_near(demo, frame, point, reach, exclude=holding, largest=True)
             )
+        elif action.action == "grasp" and action.event_index is None and _holds_for_other(hands, index):
+            # a brace wraps the body the other hand works on, not a small part near the grip point
+            found = ObjectFinding(index, _object_near(demo, frame, point, reach, largest=True))
         else:
             found = ObjectFinding(index, _object_near(demo, frame, point, reach))
         if action.action == "grasp":
@@ -259,13 +262,20 @@ def _force_of(findings: Findings, index: int) -> float:
         return _TIER_FORCE[findings.force[action.event_index].tier]
     if action.action == "grasp" and _braces(findings, index):
         return BRACING_FORCE
+    if action.action == "grasp" and findings.force_kind == "emg" and action.arm == findings.armband:
+        return _TIER_FORCE["light"]  # the armband measures this arm: a grip it missed is below its threshold
     return UNMEASURED_FORCE
 
 
 def _braces(findings: Findings, index: int) -> bool:
     """Whether a grasp is never released and the other hand acts while it holds (a brace)."""
-    grasp = findings.hands[index]
-    later = findings.hands[index + 1 :]
+    return _holds_for_other(findings.hands, index)
+
+
+def _holds_for_other(hands: Sequence[HandFinding], index: int) -> bool:
+    """Whether grasp ``index`` is never released and the other hand acts at least twice meanwhile."""
+    grasp = hands[index]
+    later = hands[index + 1 :]
     released = any(a.arm == grasp.arm and a.action == "release" for a in later)
     others = sum(a.arm != grasp.arm for a in later)
     return not released and others >= 2

@@ -40,10 +40,14 @@ _SMOOTHING_S = 0.1  # [s] fingertip smoothing: tracker jitter is faster than any
 _MAX_GAP_S = 0.5  # [s] tracker dropouts shorter than this are interpolated over
 _CLOSE_FRACTION = 0.8  # a grasp: the aperture falls below this share of the open hand's
 _CLOSED_FRACTION = 0.5  # without force, a hand is closed below this share of its open aperture
+_OPEN_PERCENTILE = 98.0  # the open hand's span: a high percentile of the aperture (a tracker glitch is rarer)
 _OPEN_FACTOR = 1.5  # a release: the aperture grows by at least this factor
 _GRASP_LOOK_S = (0.8, 0.8)  # [s] before / after an event onset, where its grasp happens
 _RELEASE_LOOK_S = (0.5, 0.7)  # [s] before / after an event end, where its release happens
+_SPREAD_FACTOR = 2.5  # a grip spreading this much is let go even by a moving hand
+_OPENING_REST_S = 0.3  # [s] a releasing hand has not been carried far in this long before its grip opens
 _TRAVEL_FRACTION = 0.12  # a travel: the grip point moves this share of the image width or more
+_RETURN_FRACTION = 0.4  # a wipe's return stroke ends within this share of its length from its start
 _DIP_FRACTION = 0.03  # a press or strike without force: the grip point dips this share of the width
 _STRIKE_SPEED_FRACTION = 0.6  # [image widths / s] a hit swings down at least this fast
 _STRIKE_LOOK_S = 0.3  # [s] before a sound, where the striking hand swings
@@ -51,6 +55,7 @@ _ROTATION_RATE_DEG_S = 60.0  # a twist turns at least this fast, throughout
 _FAST_ROTATION_DEG_S = 150.0  # aperture changes during turns this fast are foreshortening
 _MERGE_GAP_S = 0.15  # [s] rotation runs closer than this are one twist
 _MIN_HOLD_S = 0.4  # [s] a motion-only grasp holds at least this long
+_SETTLE_S = 0.5  # [s] a closing grip settles on what it holds within this long
 _BRACE_MIN_S = 2.0  # [s] a hold this long steadies an object for the other hand
 _TWIST_NEAR_GRIP_S = 1.0  # [s] without force, a turn counts while holding or just after letting go
 
@@ -168,11 +173,22 @@ def _braces_from_motion(trace: HandTrace) -> list[HandFinding]:
     """The hand without an armband, beside a measured one: only its long holds (grasps kept for seconds).
 
     Its brief motions are not read: without its own force they cannot be told from reaching and
-    adjusting, and a wrong action costs more than a missing one.
+    adjusting, and a wrong action costs more than a missing one. Grips apart by less than a
+    tracker dropout (:data:`_MAX_GAP_S`) with the hand in place are one hold (a glitch of the
+    tracker, not a regrip). The grasp spans the grip's first :data:`_SETTLE_S` (the hand settles
+    on the object it holds as the grip closes).
     """
+    holds: list[tuple[float, float]] = []
+    for start, end in _grip_spans(trace):
+        if holds and start - holds[-1][1] < _MAX_GAP_S:
+            still = np.hypot(*trace.displacement(holds[-1][1], start)) < _TRAVEL_FRACTION * trace.width
+            if still:
+                holds[-1] = (holds[-1][0], end)
+                continue
+        holds.append((start, end))
     return [
-        HandFinding(trace.side, "grasp", max(start - 0.3, 0.0), start)
-        for start, end in _grip_spans(trace)
+        HandFinding(trace.side, "grasp", start, start + _SETTLE_S)
+        for start, end in holds
         if end - start >= _BRACE_MIN_S
     ]
 
@@ -233,12 +249,17 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
         if grasped and reading.opens and not twists and not travels[i]:
             actions.append(HandFinding(trace.side, "press", event.start, event.end, i))
             continue
-        if grasped:
+        stroke_start = event.start
+        if grasped and i in strokes:
+            actions.append(_grasp_before_stroke(trace, event, force[i - 1].end if i else 0.0, i))
+            holding, stroke_start = True, actions[-1].end
+        elif grasped:
             actions.append(HandFinding(trace.side, "grasp", event.start, event.start + 0.3, i))
             holding = True
         if i in strokes:
+            direction = _side_of(reading.travel, mirrored)
             actions.append(
-                HandFinding(trace.side, "wipe", event.start, event.end, i, _side_of(reading.travel, mirrored))
+                HandFinding(trace.side, "wipe", max(stroke_start, event.start), event.end, i, direction)
             )
         elif i in transports:
             if not grasped:  # a new contraction of a holding hand tightens its grip first
@@ -256,7 +277,31 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
         following = force[i + 1].start if i + 1 < len(force) else trace.times[-1]
         between, holding = _between_events(trace, event.end, following, holding, mirrored)
         actions += between
-    return actions
+    return _wind_back(actions)
+
+
+def _wind_back(actions: list[HandFinding]) -> list[HandFinding]:
+    """Force-free turns of the open hand, read as the wrist winding back after a twist.
+
+    An open hand turns nothing, so its one purposeful turn is winding the wrist back after a held
+    twist (the wrist's range is limited: a long unscrewing is ratcheted). The turn back undoes the
+    twist: its sense is the opposite and its angle the same (the held twist's angle is read with
+    the grip at its clearest; the open hand's turn is foreshortened and its sense can read either
+    way). An open-hand turn with no twist to undo is the hand repositioning, not a plan step.
+    """
+    kept: list[HandFinding] = []
+    to_undo: HandFinding | None = None
+    for action in actions:
+        if action.action == "twist" and action.event_index is not None:
+            to_undo = action
+        elif action.action == "twist":
+            if to_undo is None:
+                continue
+            back = "clockwise" if to_undo.direction == "counterclockwise" else "counterclockwise"
+            action = HandFinding(action.arm, "twist", action.start, action.end, None, back, to_undo.angle)
+            to_undo = None
+        kept.append(action)
+    return kept
 
 
 def _grasping_events(readings: list[_EventReading], travels: list[bool]) -> set[int]:
@@ -271,6 +316,19 @@ def _grasping_events(readings: list[_EventReading], travels: list[bool]) -> set[
     return grasps
 
 
+def _grasp_before_stroke(trace: HandTrace, event: ForceFinding, since: float, index: int) -> HandFinding:
+    """The grasp of a hand whose first wipe stroke starts its grip.
+
+    A tool picked up without a force event was held lightly (below the EMG detector's threshold):
+    the grasp is the grip's closing after ``since`` [s] (the previous event's end), a force-free
+    grasp; without a closing seen, the grasp opens the stroke's contraction.
+    """
+    closings = [start for start, _ in _grip_spans(trace) if since <= start < event.start - 0.3]
+    if closings:
+        return HandFinding(trace.side, "grasp", max(closings[-1] - 0.3, since), closings[-1])
+    return HandFinding(trace.side, "grasp", event.start, event.start + 0.3, index)
+
+
 def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
     """How the hand's grip, place and angle change over one contraction."""
     before, after = _GRASP_LOOK_S
@@ -279,21 +337,34 @@ def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
     end_before, end_after = _RELEASE_LOOK_S
     held = trace.extreme(trace.aperture, event.end - end_before, event.end, "min")
     opened = trace.extreme(trace.aperture, event.end, event.end + end_after, "max")
+    opens = bool(opened > _OPEN_FACTOR * held)
+    if opens:  # the grip opens where the hand rests; one that widens as it is carried far is perspective
+        wide = trace.window(event.end, event.end + end_after) & (trace.aperture > _OPEN_FACTOR * held)
+        moment = float(trace.times[np.flatnonzero(wide)[0]])
+        opens = bool(np.hypot(*trace.displacement(event.end, moment)) < _TRAVEL_FRACTION * trace.width)
     return _EventReading(
         closes=bool(closed_after < _CLOSE_FRACTION * open_before),
-        opens=bool(opened > _OPEN_FACTOR * held),
+        opens=bool(opens),
         travel=trace.displacement(event.start, event.end),
         rotation=trace.rotation(event.start, event.end),
     )
 
 
 def _stroke_events(readings: list[_EventReading], travels: list[bool], grasps: set[int]) -> set[int]:
-    """Events that are wipe strokes: consecutive carries, none starting with a grasp, reversing sideways."""
+    """Events that are wipe strokes: consecutive sideways carries that reverse.
+
+    A carry to a place goes one way; wiping reciprocates. The first stroke may be the event that
+    starts the grip (the tool is picked up lightly, below the EMG threshold, and the first firm
+    contraction is the first stroke), so a grasping event can be a stroke; the later one of a pair
+    cannot (a hand does not take a new grip mid-wipe). The return stroke comes back over the
+    first one's path (within :data:`_RETURN_FRACTION` of its length): carries between places do not.
+    """
     strokes: set[int] = set()
     for i in range(len(readings) - 1):
         a, b = readings[i], readings[i + 1]
-        candidates = travels[i] and travels[i + 1] and not {i, i + 1} & grasps
-        if candidates and a.travel[0] * b.travel[0] < 0:
+        candidates = travels[i] and travels[i + 1] and i + 1 not in grasps
+        returns = np.hypot(*(a.travel + b.travel)) < _RETURN_FRACTION * np.hypot(*a.travel)
+        if candidates and returns and a.travel[0] * b.travel[0] < 0:
             sideways = abs(a.travel[0]) > abs(a.travel[1]) and abs(b.travel[0]) > abs(b.travel[1])
             if sideways:
                 strokes |= {i, i + 1}
@@ -311,12 +382,30 @@ def _between_events(
     else:
         held = trace.extreme(trace.aperture, start - 0.5, start, "median")
         opened = trace.extreme(trace.aperture, start, end, "max")
-        if opened > _OPEN_FACTOR * held:
-            frames = np.flatnonzero(trace.window(start, end) & (trace.aperture > _OPEN_FACTOR * held))
-            moment = float(trace.times[frames[0]])
+        moment = _opening(trace, start, end, held) if opened > _OPEN_FACTOR * held else None
+        if moment is not None:
             actions.append(HandFinding(trace.side, "release", max(moment - 0.3, start), moment))
             holding = False
     return actions, holding
+
+
+def _opening(trace: HandTrace, start: float, end: float, held: float) -> float | None:
+    """When [s] in [start, end] the grip opens past :data:`_OPEN_FACTOR` times ``held`` with the hand at rest.
+
+    A hand lets go where it stands; a grip that only looks wider while the hand is carried far
+    (the hand turns to the camera as it crosses the view: perspective) is no opening, unless it
+    spreads to :data:`_SPREAD_FACTOR` times its grip of the moment before (more than perspective
+    changes a length). None: no opening.
+    """
+    wide = trace.window(start, end) & (trace.aperture > _OPEN_FACTOR * held)
+    for first, last in _runs(wide, trace.times, _MERGE_GAP_S):
+        moment = float(trace.times[first])
+        carried = trace.displacement(moment - _OPENING_REST_S, moment)
+        grip = trace.extreme(trace.aperture, moment - 0.5, moment, "min")
+        spread = trace.extreme(trace.aperture, moment, float(trace.times[last]), "max")
+        if np.hypot(*carried) < _TRAVEL_FRACTION * trace.width or spread > _SPREAD_FACTOR * grip:
+            return moment
+    return None
 
 
 def _strike(traces: dict[str, HandTrace], event: ForceFinding, index: int, mirrored: bool) -> HandFinding:
@@ -365,15 +454,17 @@ def _side_of(travel: np.ndarray, mirrored: bool) -> str:
 def _grip_spans(trace: HandTrace) -> list[tuple[float, float]]:
     """(closed, reopened) times [s] of each grip: the aperture below the close share of the open hand's.
 
-    The open hand's span is the aperture's 90th percentile; frames turning fast are skipped (a grip
-    seen edge-on looks closed); a grip shorter than ``_MIN_HOLD_S`` is a flicker of the tracker.
+    The open hand's span is the aperture's :data:`_OPEN_PERCENTILE` th percentile (a hand that
+    holds something for most of the demo is open only briefly, before and after); frames turning
+    fast are skipped (a grip seen edge-on looks closed); a grip shorter than ``_MIN_HOLD_S`` is a
+    flicker of the tracker.
     """
     usable = np.isfinite(trace.aperture) & (
         np.abs(np.gradient(trace.angle, trace.times)) < _FAST_ROTATION_DEG_S
     )
     if usable.sum() < 2:
         return []
-    open_span = float(np.percentile(trace.aperture[usable], 90))
+    open_span = float(np.percentile(trace.aperture[usable], _OPEN_PERCENTILE))
     closed = usable & (trace.aperture < _CLOSED_FRACTION * open_span)
     spans = []
     for first, last in _runs(closed, trace.times, _MERGE_GAP_S * 2):
