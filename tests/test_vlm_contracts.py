@@ -111,7 +111,7 @@ def test_openai_wire_format(fake, provider):
 def test_the_official_openai_api_gets_the_new_name_of_the_output_limit(fake, provider, monkeypatch):
     from chain_of_modality.vlm import openai_backend
 
-    monkeypatch.setattr(openai_backend, "OFFICIAL_BASE_URL", fake.base_url)  # stand in for api.openai.com
+    monkeypatch.setattr(openai_backend.OpenAIBackend, "official_base_url", fake.base_url)  # as api.openai.com
     fake.script(Answer("ok"))
     backend = make_backend("openai:o4-mini", env={"OPENAI_API_KEY": SECRET}, retry=RetryPolicy(max_retries=0))
     assert backend.endpoint is None

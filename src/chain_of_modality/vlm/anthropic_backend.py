@@ -20,13 +20,12 @@ from typing import Any
 import anthropic
 
 from chain_of_modality.vlm.base import (
-    DEFAULT_TIMEOUT_S,
     FINISH_LENGTH,
     FINISH_REFUSAL,
     FINISH_STOP,
+    HostedBackend,
     Reply,
     RetryableFailure,
-    VLMBackend,
     http_failure,
     parse_retry_after,
     redact,
@@ -43,35 +42,16 @@ _FINISH_REASONS = {
 }
 
 
-class AnthropicBackend(VLMBackend):
-    """``anthropic:MODEL``: Anthropic's Claude models.
-
-    Args:
-        model: the model id (``claude-sonnet-4-5``).
-        api_key: the key (the CLI reads ``ANTHROPIC_API_KEY``).
-        base_url: another endpoint (a proxy, a test server), or None for Anthropic's.
-        timeout_s: time limit of one attempt [s].
-        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
-    """
+class AnthropicBackend(HostedBackend):
+    """``anthropic:MODEL``: Anthropic's Claude models."""
 
     kind = "anthropic"
     key_env = "ANTHROPIC_API_KEY"
 
-    def __init__(
-        self,
-        model: str,
-        *,
-        api_key: str,
-        base_url: str | None = None,
-        timeout_s: float = DEFAULT_TIMEOUT_S,
-        **options: Any,
-    ) -> None:
-        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
-        self._secret = api_key
-        self._timeout_s = timeout_s
-        self._client = anthropic.Anthropic(
-            api_key=api_key, base_url=base_url or OFFICIAL_BASE_URL, timeout=timeout_s, max_retries=0
-        )
+    official_base_url = OFFICIAL_BASE_URL
+
+    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> anthropic.Anthropic:
+        return anthropic.Anthropic(api_key=api_key, base_url=base_url, timeout=timeout_s, max_retries=0)
 
     def _complete(
         self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None

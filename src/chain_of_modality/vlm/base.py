@@ -421,6 +421,43 @@ class VLMBackend(ABC):
         """
 
 
+class HostedBackend(VLMBackend):
+    """A provider's API through its official SDK: the key, endpoint and time limit every such backend holds.
+
+    Subclasses set ``official_base_url`` and build their SDK client in :meth:`_make_client`, with the
+    SDK's own retries off (``complete`` retries, the same way for every provider).
+
+    Args:
+        model: the model id the provider knows.
+        api_key: the key; kept only to build the client and to redact it from error messages.
+        base_url: another endpoint (an OpenAI-compatible server, a proxy, a test server), or None for
+            the provider's own.
+        timeout_s: time limit of one attempt [s].
+        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
+    """
+
+    official_base_url: str
+
+    def __init__(
+        self,
+        model: str,
+        *,
+        api_key: str,
+        base_url: str | None = None,
+        timeout_s: float = DEFAULT_TIMEOUT_S,
+        **options: Any,
+    ) -> None:
+        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
+        self._secret = api_key
+        self._timeout_s = timeout_s
+        self._base_url = base_url or self.official_base_url
+        self._client = self._make_client(api_key, self._base_url, timeout_s)
+
+    @abstractmethod
+    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> Any:
+        """The SDK client for ``base_url``, with a ``timeout_s`` limit and no retries of its own."""
+
+
 def redact(text: str, secret: str | None) -> str:
     """``text`` with every occurrence of ``secret`` (an API key) replaced."""
     return text.replace(secret, _REDACTED) if secret else text

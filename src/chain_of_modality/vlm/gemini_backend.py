@@ -24,13 +24,12 @@ from google.genai import types
 from google.genai.client import DebugConfig
 
 from chain_of_modality.vlm.base import (
-    DEFAULT_TIMEOUT_S,
     FINISH_LENGTH,
     FINISH_REFUSAL,
     FINISH_STOP,
+    HostedBackend,
     Reply,
     RetryableFailure,
-    VLMBackend,
     http_failure,
     parse_retry_after,
     redact,
@@ -71,43 +70,23 @@ def _transport_errors() -> tuple[tuple[type[Exception], ...], tuple[type[Excepti
 _TIMEOUT_ERRORS, _TRANSPORT_ERRORS = _transport_errors()
 
 
-class GeminiBackend(VLMBackend):
-    """``gemini:MODEL``: Google's Gemini models.
-
-    Args:
-        model: the model id (``gemini-2.5-flash``).
-        api_key: the key (the CLI reads ``GEMINI_API_KEY`` or ``GOOGLE_API_KEY``).
-        base_url: another endpoint (a proxy, a test server), or None for Google's.
-        timeout_s: time limit of one attempt [s].
-        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
-    """
+class GeminiBackend(HostedBackend):
+    """``gemini:MODEL``: Google's Gemini models."""
 
     kind = "gemini"
     key_env = "GEMINI_API_KEY (or GOOGLE_API_KEY)"
 
-    def __init__(
-        self,
-        model: str,
-        *,
-        api_key: str,
-        base_url: str | None = None,
-        timeout_s: float = DEFAULT_TIMEOUT_S,
-        **options: Any,
-    ) -> None:
-        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
-        self._secret = api_key
-        self._timeout_s = timeout_s
-        self._base_url = base_url or OFFICIAL_BASE_URL
+    official_base_url = OFFICIAL_BASE_URL
+
+    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> genai.Client:
         http_options = types.HttpOptions(
-            base_url=self._base_url,
+            base_url=base_url,
             timeout=max(1, round(timeout_s * 1000)),
             retry_options=types.HttpRetryOptions(attempts=1),
         )
         # An explicit DebugConfig keeps GOOGLE_GENAI_CLIENT_MODE & co. from the environment out.
         debug = DebugConfig(client_mode=None, replays_directory=None, replay_id=None)
-        self._client = genai.Client(
-            vertexai=False, api_key=api_key, http_options=http_options, debug_config=debug
-        )
+        return genai.Client(vertexai=False, api_key=api_key, http_options=http_options, debug_config=debug)
 
     def _complete(
         self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None

@@ -18,13 +18,12 @@ from typing import Any
 import openai
 
 from chain_of_modality.vlm.base import (
-    DEFAULT_TIMEOUT_S,
     FINISH_LENGTH,
     FINISH_REFUSAL,
     FINISH_STOP,
+    HostedBackend,
     Reply,
     RetryableFailure,
-    VLMBackend,
     http_failure,
     parse_retry_after,
     redact,
@@ -35,35 +34,16 @@ OFFICIAL_BASE_URL = "https://api.openai.com/v1"
 _FINISH_REASONS = {"stop": FINISH_STOP, "length": FINISH_LENGTH, "content_filter": FINISH_REFUSAL}
 
 
-class OpenAIBackend(VLMBackend):
-    """``openai:MODEL``: the official ``openai`` SDK, against the OpenAI API or a compatible server.
-
-    Args:
-        model: the model name the server knows (``gpt-4o``, ``Qwen/Qwen2.5-VL-7B-Instruct``).
-        api_key: the key (the CLI reads ``OPENAI_API_KEY``); never stored anywhere else.
-        base_url: an OpenAI-compatible server (``http://localhost:8000/v1``), or None for OpenAI.
-        timeout_s: time limit of one attempt [s].
-        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
-    """
+class OpenAIBackend(HostedBackend):
+    """``openai:MODEL``: the official ``openai`` SDK, against the OpenAI API or a compatible server."""
 
     kind = "openai"
     key_env = "OPENAI_API_KEY"
 
-    def __init__(
-        self,
-        model: str,
-        *,
-        api_key: str,
-        base_url: str | None = None,
-        timeout_s: float = DEFAULT_TIMEOUT_S,
-        **options: Any,
-    ) -> None:
-        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
-        self._secret = api_key
-        self._timeout_s = timeout_s
-        self._client = openai.OpenAI(
-            api_key=api_key, base_url=base_url or OFFICIAL_BASE_URL, timeout=timeout_s, max_retries=0
-        )
+    official_base_url = OFFICIAL_BASE_URL
+
+    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> openai.OpenAI:
+        return openai.OpenAI(api_key=api_key, base_url=base_url, timeout=timeout_s, max_retries=0)
 
     def _complete(
         self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None
