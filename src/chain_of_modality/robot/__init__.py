@@ -1,0 +1,4 @@
+"""The robot layer: embodiments (MJCF + named parts), inverse kinematics, the MuJoCo simulation and skills.
+
+This package never imports ``tasks/``: tasks build a scene spec and hand it to ``attach_aloha``.
+"""

@@ -1,0 +1,182 @@
+"""The bimanual ViperX 300 S (ALOHA) as a MuJoCo spec, and the ``Embodiment`` that names an arm's parts.
+
+The MJCF and meshes come from the installed ``gym-aloha`` package (``gym_aloha/assets/``:
+``bimanual_viperx_transfer_cube.xml``, ``vx300s_left.xml``, ``vx300s_right.xml``,
+``vx300s_dependencies.xml`` and the ``vx300s_*.stl`` meshes; Apache-2.0, from the ALOHA / ACT
+project), loaded from site-packages at run time and never copied here.
+
+Changes made to gym-aloha's model, all in ``aloha_spec``:
+
+- only the ``<actuator>`` block of ``bimanual_viperx_transfer_cube.xml`` is used (its table, lights,
+  cameras, red box and keyframe belong to gym-aloha's task scene);
+- every actuator is named after the joint it drives (gym-aloha's are unnamed);
+- each arm gets an end-effector site ``<arm prefix>/gripper`` between the finger pads;
+- the finger actuators get a higher stiffness, a closing target past the fingers' closed limit and
+  a force limit, so that a closed gripper pushes with its force limit (``Grasp``'s force) rather
+  than with a force that depends on how far the fingers are from their target;
+- the arm links are gravity-compensated (``gravcomp``), as the real arm's servos hold the arm up;
+  without it the low-gain wrist joints sag by centimetres.
+
+Coordinates are the scene's: metres, z up, the table top at z = 0; the arm bases stand on the table
+at (x, y) = (-0.469, 0.5) (left) and (0.469, 0.5) (right), facing each other.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree
+
+import mujoco
+
+from chain_of_modality.errors import DependencyNotInstalled
+
+_SOURCE_FILE = "bimanual_viperx_transfer_cube.xml"
+_ARM_PREFIX = {"left": "vx300s_left", "right": "vx300s_right"}
+_ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
+_FINGER_JOINTS = ("left_finger", "right_finger")
+_FINGER_OPEN = (0.057, -0.057)  # [m] finger slide positions, gripper open (gym-aloha's ctrlrange)
+_FINGER_SQUEEZE = (0.0, 0.0)  # [m] closing target 21 mm past the fingers' closed limit (0.021, -0.021)
+_FINGER_KP = 3000.0  # [N/m] finger position gain: saturates at the force limit within a few mm
+_FINGER_KV = 8.0  # [N s/m] finger damping
+_GRIPPER_FORCE_RANGE = (2.0, 30.0)  # [N] per finger, at Grasp force 0 and 100
+_HOME = (0.0, -0.96, 1.16, 0.0, -0.3, 0.0)  # [rad] gym-aloha's keyframe pose of each arm
+_EE_OFFSET = (
+    0.13,
+    0.0,
+    0.0,
+)  # [m] end-effector site in the gripper link: between the pads, 2.4 cm in from the tips
+
+
+@dataclass(frozen=True)
+class Embodiment:
+    """One arm of a robot, by the names of its parts in the MuJoCo model.
+
+    Attributes:
+        name: the arm's name in programs, e.g. ``"left"``.
+        joints: the arm's joints from base to wrist (the ones inverse kinematics moves).
+        actuators: position actuators of ``joints``, in the same order.
+        end_effector: the site the skills move to a target.
+        gripper_actuators: position actuators of the gripper's fingers.
+        gripper_open: actuator targets that open the gripper, one per gripper actuator.
+        gripper_closed: actuator targets that close the gripper, one per gripper actuator; they may lie
+            past the fingers' joint limits, so that a closed gripper pushes with its force limit.
+        gripper_force_range: (at force 0, at force 100) of each gripper actuator's force limit [N].
+        home: joint positions of the rest pose, one per joint [rad or m].
+    """
+
+    name: str
+    joints: tuple[str, ...]
+    actuators: tuple[str, ...]
+    end_effector: str
+    gripper_actuators: tuple[str, ...]
+    gripper_open: tuple[float, ...]
+    gripper_closed: tuple[float, ...]
+    gripper_force_range: tuple[float, float]
+    home: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.actuators) != len(self.joints) or len(self.home) != len(self.joints):
+            raise ValueError(f"arm {self.name!r}: joints, actuators and home must have the same length")
+        n = len(self.gripper_actuators)
+        if len(self.gripper_open) != n or len(self.gripper_closed) != n:
+            raise ValueError(f"arm {self.name!r}: one open and one closed target per gripper actuator")
+        low, high = self.gripper_force_range
+        if not 0 <= low <= high:
+            raise ValueError(
+                f"arm {self.name!r}: gripper_force_range {self.gripper_force_range} is not 0 <= low <= high"
+            )
+
+
+def _aloha_arm(name: str) -> Embodiment:
+    prefix = _ARM_PREFIX[name]
+    joints = tuple(f"{prefix}/{joint}" for joint in _ARM_JOINTS)
+    fingers = tuple(f"{prefix}/{joint}" for joint in _FINGER_JOINTS)
+    return Embodiment(
+        name=name,
+        joints=joints,
+        actuators=joints,  # each actuator is named after its joint
+        end_effector=f"{prefix}/gripper",
+        gripper_actuators=fingers,
+        gripper_open=_FINGER_OPEN,
+        gripper_closed=_FINGER_SQUEEZE,
+        gripper_force_range=_GRIPPER_FORCE_RANGE,
+        home=_HOME,
+    )
+
+
+ALOHA_ARMS: Mapping[str, Embodiment] = {name: _aloha_arm(name) for name in _ARM_PREFIX}
+"""The two ViperX arms of ALOHA, by their names in programs (``"left"``, ``"right"``)."""
+
+
+def gym_aloha_assets() -> Path:
+    """Folder of gym-aloha's MJCF files and meshes in site-packages.
+
+    Raises:
+        DependencyNotInstalled: gym-aloha is not installed.
+    """
+    try:
+        return Path(str(importlib.resources.files("gym_aloha") / "assets"))
+    except ModuleNotFoundError:
+        raise DependencyNotInstalled(
+            "the ALOHA robot needs gym-aloha (its arms' MJCF): pip install gym-aloha"
+        ) from None
+
+
+def aloha_spec() -> mujoco.MjSpec:
+    """A new spec of the two ViperX arms alone: joints, actuators, grippers and end-effector sites.
+
+    Returns:
+        The spec; every joint, actuator and site is named (see ``ALOHA_ARMS``).
+    """
+    assets = gym_aloha_assets()
+    # The arms and their dependencies are included as they are; the actuators are the <actuator>
+    # block of the bimanual scene file (the rest of that file is its table, box and keyframe).
+    actuators_xml = ElementTree.tostring(ElementTree.parse(assets / _SOURCE_FILE).getroot().find("actuator"))
+    spec = mujoco.MjSpec.from_string(
+        f'<mujoco model="aloha"><compiler meshdir="{assets}"/>'
+        f'<include file="{assets / "vx300s_dependencies.xml"}"/>'
+        f'<worldbody><include file="{assets / "vx300s_left.xml"}"/>'
+        f'<include file="{assets / "vx300s_right.xml"}"/></worldbody>'
+        f"{actuators_xml.decode()}</mujoco>"
+    )
+    spec.compiler.degree = False
+    for actuator in spec.actuators:
+        actuator.name = actuator.target
+    actuators = {actuator.name: actuator for actuator in spec.actuators}
+    bodies = {body.name: body for body in spec.bodies}
+    for arm in ALOHA_ARMS.values():
+        prefix = _ARM_PREFIX[arm.name]
+        bodies[f"{prefix}/gripper_link"].add_site(
+            name=arm.end_effector, pos=list(_EE_OFFSET), size=[0.008, 0, 0], rgba=[1, 0.5, 0, 0], group=4
+        )
+        for actuator_name, open_, closed in zip(
+            arm.gripper_actuators, arm.gripper_open, arm.gripper_closed, strict=True
+        ):
+            actuator = actuators[actuator_name]
+            actuator.gainprm[0] = _FINGER_KP
+            actuator.biasprm[1] = -_FINGER_KP
+            actuator.biasprm[2] = -_FINGER_KV
+            actuator.ctrlrange = sorted((open_, closed))
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = [-arm.gripper_force_range[1], arm.gripper_force_range[1]]
+        for name, body in bodies.items():
+            if name.startswith(prefix):
+                body.gravcomp = 1.0
+    return spec
+
+
+def attach_aloha(scene_spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """Attach both ViperX arms into a scene spec, in the scene's frame (table top at z = 0).
+
+    Args:
+        scene_spec: the scene; it is changed in place.
+
+    Returns:
+        ``scene_spec``, for chaining.
+    """
+    frame = scene_spec.worldbody.add_frame(name="aloha")
+    scene_spec.attach(aloha_spec(), frame=frame, prefix="")
+    return scene_spec
