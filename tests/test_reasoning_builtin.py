@@ -137,3 +137,66 @@ def test_an_open_hand_turn_winds_back_the_last_twist_or_is_dropped():
     kept = _wind_back(actions)
     assert [a.action for a in kept] == ["grasp", "twist", "release", "twist"]
     assert (kept[-1].direction, kept[-1].angle) == ("clockwise", 180.0)
+
+
+def test_a_grasp_let_go_with_nothing_done_is_a_press():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin_hand import _presses_of_idle_grips
+
+    idle = [HandFinding("right", "grasp", 1.0, 1.3, 0), HandFinding("right", "release", 2.0, 2.3, 0)]
+    assert [(a.action, a.start, a.end) for a in _presses_of_idle_grips(idle)] == [("press", 1.0, 2.0)]
+    used = [
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("right", "twist", 1.3, 2.0, 0, "counterclockwise", 90.0),
+        HandFinding("right", "release", 2.0, 2.3, 0),
+    ]
+    assert _presses_of_idle_grips(used) == used
+
+
+def test_a_narrow_grip_that_wanders_presses_one_that_stays_braces():
+    import numpy as np
+
+    from chain_of_modality.reasoning.builtin_hand import HandTrace, _braces_from_motion
+
+    n = 150  # 5 s at 30 fps
+    times = np.arange(n) / 30.0
+    aperture = np.where((times > 0.5) & (times < 4.5), 20.0, 80.0)  # narrow for 4 s
+    still = np.tile([320.0, 240.0], (n, 1))
+    dipping = still.copy()
+    dipping[:, 1] += 60.0 * np.exp(-(((times - 2.5) / 0.3) ** 2))  # down onto something and back up
+    dipping[:, 0] += 100.0 * (times > 3.5)  # then on to the next place
+
+    def trace(centre):
+        return HandTrace("left", times, aperture, np.zeros(n), centre, 640)
+
+    assert [a.action for a in _braces_from_motion(trace(still))] == ["grasp"]
+    presses = _braces_from_motion(trace(dipping))
+    assert [a.action for a in presses] == ["press"]
+    assert presses[0].start < 2.5 < presses[0].end
+
+
+def test_a_sound_by_a_resting_seen_hand_was_struck_by_the_unseen_one():
+    import numpy as np
+
+    from chain_of_modality.reasoning.analysis_text import ForceFinding
+    from chain_of_modality.reasoning.builtin_hand import HandTrace, _strike
+
+    n = 60
+    times = np.arange(n) / 30.0
+    resting = HandTrace("left", times, np.full(n, 50.0), np.zeros(n), np.tile([200.0, 300.0], (n, 1)), 640)
+    unseen = HandTrace("right", times, np.full(n, np.nan), np.full(n, np.nan), np.full((n, 2), np.nan), 640)
+    event = ForceFinding(1.0, 1.02, 0.8, "firm")
+    assert _strike({"left": resting, "right": unseen}, event, 0, False).arm == "right"
+
+
+def test_a_release_followed_by_a_wipe_without_a_new_grasp_is_dropped():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin_hand import _kept_grips
+
+    actions = [
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("right", "release", 2.0, 2.3),  # the grip only looked wider as the tool was carried
+        HandFinding("right", "wipe", 3.0, 4.0, 1, "right"),
+        HandFinding("right", "release", 5.0, 5.3),
+    ]
+    assert [a.action for a in _kept_grips(actions)] == ["grasp", "wipe", "release"]

@@ -111,8 +111,9 @@ def image_stage(
     grasp's closing, a press's or hit's contact, a move's or push's arrival) is searched for the
     nearest object label, the demonstrator's body and the table left out; a twist or release acts
     on what the hand holds; a wipe's surface and a move's target are the nearest object other than
-    the one held. Without hand pose (``with_hand_pose`` False, or no tracks) the centre of the
-    hand's own mask stands in for the grip point, searched twice as far (the grip is at the mask's edge).
+    the one held. Without hand pose (``with_hand_pose`` False, or no tracks), or for a hand the
+    tracker never saw, the centre of the hand's own mask stands in for the grip point, searched
+    twice as far (the grip is at the mask's edge).
 
     Returns:
         One finding per hand action, in order; empty when the demo has no masks.
@@ -120,7 +121,6 @@ def image_stage(
     if demo.masks is None:
         return []
     traces = hand_traces(demo.hands) if demo.hands is not None and with_hand_pose else None
-    reach = 1.0 if traces is not None else 2.0
     findings = []
     held: dict[str, str | None] = {}
     for index, action in enumerate(hands):
@@ -128,25 +128,24 @@ def image_stage(
             action.end if action.action in ("grasp", "move", "push") else (action.start + action.end) / 2
         )
         frame = min(max(int(round(key_time * demo.fps)), 0), demo.masks.n_frames - 1)
-        point = (
-            traces[action.arm].point(key_time)
-            if traces is not None
-            else _hand_mask_point(demo, frame, action.arm)
-        )
+        point = traces[action.arm].point(key_time) if traces is not None else np.full(2, np.nan)
+        search = 1.0
+        if not np.all(np.isfinite(point)):  # a hand the tracker never saw: where its own mask is
+            point, search = _hand_mask_point(demo, frame, action.arm), 2.0
         holding = held.get(action.arm)
         if action.action in ("twist", "release"):
             found = ObjectFinding(index, holding)
         elif action.action in ("move", "push"):
-            found = ObjectFinding(index, holding, _object_near(demo, frame, point, reach, exclude=holding))
+            found = ObjectFinding(index, holding, _object_near(demo, frame, point, search, exclude=holding))
         elif action.action == "wipe":
             found = ObjectFinding(
-                index, _object_near(demo, frame, point, reach, exclude=holding, largest=True)
+                index, _object_near(demo, frame, point, search, exclude=holding, largest=True)
             )
         elif action.action == "grasp" and action.event_index is None and _holds_for_other(hands, index):
             # a brace wraps the body the other hand works on, not a small part near the grip point
-            found = ObjectFinding(index, _object_near(demo, frame, point, reach, largest=True))
+            found = ObjectFinding(index, _object_near(demo, frame, point, search, largest=True))
         else:
-            found = ObjectFinding(index, _object_near(demo, frame, point, reach))
+            found = ObjectFinding(index, _object_near(demo, frame, point, search))
         if action.action == "grasp":
             held[action.arm] = found.object
         elif action.action == "release":

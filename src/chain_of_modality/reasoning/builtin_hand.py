@@ -12,7 +12,9 @@ Each rule reads one physical trace of a hand (see :class:`HandTrace`):
   holding hand that go back and forth are **wipe** strokes (wiping reciprocates), a single travel
   carries the held object to a target (**move**, or **push** when it is the last one: the object is
   pushed into the place it stays);
-- a **press** is a contraction with the hand open and in place (fingertips pushed into something);
+- a **press** is a contraction with the hand open and in place (fingertips pushed into something),
+  also one that looks like a grasp but is let go with nothing twisted, carried or wiped meanwhile;
+  the hand without an armband presses where its grip point dips while it wanders (a hold stays put);
   a **hit** is an impact heard while a hand swings down fast.
 
 With force events (Chain-of-Modality: the hand stage builds on the force stage) each event of the
@@ -40,6 +42,7 @@ _SMOOTHING_S = 0.1  # [s] fingertip smoothing: tracker jitter is faster than any
 _MAX_GAP_S = 0.5  # [s] tracker dropouts shorter than this are interpolated over
 _CLOSE_FRACTION = 0.8  # a grasp: the aperture falls below this share of the open hand's
 _CLOSED_FRACTION = 0.5  # without force, a hand is closed below this share of its open aperture
+_BRACE_CLOSED_FRACTION = 0.7  # a hold of a wide body (a bottle) closes the hand less; stillness confirms it
 _OPEN_PERCENTILE = 98.0  # the open hand's span: a high percentile of the aperture (a tracker glitch is rarer)
 _OPEN_FACTOR = 1.5  # a release: the aperture grows by at least this factor
 _GRASP_LOOK_S = (0.8, 0.8)  # [s] before / after an event onset, where its grasp happens
@@ -47,9 +50,11 @@ _RELEASE_LOOK_S = (0.5, 0.7)  # [s] before / after an event end, where its relea
 _SPREAD_FACTOR = 2.5  # a grip spreading this much is let go even by a moving hand
 _OPENING_REST_S = 0.3  # [s] a releasing hand has not been carried far in this long before its grip opens
 _TRAVEL_FRACTION = 0.12  # a travel: the grip point moves this share of the image width or more
+_STROKE_FRACTION = 0.05  # a wipe stroke sweeps this share of the width (a rub needs no long carry)
 _RETURN_FRACTION = 0.4  # a wipe's return stroke ends within this share of its length from its start
 _DIP_FRACTION = 0.03  # a press or strike without force: the grip point dips this share of the width
 _STRIKE_SPEED_FRACTION = 0.6  # [image widths / s] a hit swings down at least this fast
+_STILL_SPEED_FRACTION = 0.06  # [image widths / s] slower than this before a sound, a hand rests
 _STRIKE_LOOK_S = 0.3  # [s] before a sound, where the striking hand swings
 _ROTATION_RATE_DEG_S = 60.0  # a twist turns at least this fast, throughout
 _FAST_ROTATION_DEG_S = 150.0  # aperture changes during turns this fast are foreshortening
@@ -58,6 +63,9 @@ _MIN_HOLD_S = 0.4  # [s] a motion-only grasp holds at least this long
 _SETTLE_S = 0.5  # [s] a closing grip settles on what it holds within this long
 _BRACE_MIN_S = 2.0  # [s] a hold this long steadies an object for the other hand
 _TWIST_NEAR_GRIP_S = 1.0  # [s] without force, a turn counts while holding or just after letting go
+_PRESS_LIFT_SHARE = 0.5  # a pressing hand lifts about half as far as it pushed, then moves on
+_DEGENERATE_SHARE = 0.5  # a grip narrower than this share of its held median has no reliable direction
+_STILL_FRACTION = 0.03  # a brace's grip point stays within this share of the image width (5th-95th pct)
 
 
 @dataclass(frozen=True)
@@ -170,27 +178,54 @@ def actions_with_force(
 
 
 def _braces_from_motion(trace: HandTrace) -> list[HandFinding]:
-    """The hand without an armband, beside a measured one: only its long holds (grasps kept for seconds).
+    """The hand without an armband, beside a measured one: its long narrow-grip spans (seconds).
 
     Its brief motions are not read: without its own force they cannot be told from reaching and
     adjusting, and a wrong action costs more than a missing one. Grips apart by less than a
     tracker dropout (:data:`_MAX_GAP_S`) with the hand in place are one hold (a glitch of the
-    tracker, not a regrip). The grasp spans the grip's first :data:`_SETTLE_S` (the hand settles
-    on the object it holds as the grip closes).
+    tracker, not a regrip). A span whose grip point stays put is a hold (a brace): its grasp spans
+    the grip's first :data:`_SETTLE_S` (the hand settles on the object it holds as the grip
+    closes). A span that wanders is presses, one per dip of the grip point (see below).
     """
     holds: list[tuple[float, float]] = []
-    for start, end in _grip_spans(trace):
+    for start, end in _grip_spans(trace, _BRACE_CLOSED_FRACTION):
         if holds and start - holds[-1][1] < _MAX_GAP_S:
             still = np.hypot(*trace.displacement(holds[-1][1], start)) < _TRAVEL_FRACTION * trace.width
             if still:
                 holds[-1] = (holds[-1][0], end)
                 continue
         holds.append((start, end))
-    return [
-        HandFinding(trace.side, "grasp", start, start + _SETTLE_S)
-        for start, end in holds
-        if end - start >= _BRACE_MIN_S
-    ]
+    actions = []
+    for start, end in holds:
+        if end - start < _BRACE_MIN_S:
+            continue
+        if _stays_put(trace, start, end):
+            actions.append(HandFinding(trace.side, "grasp", start, start + _SETTLE_S))
+            continue
+        # A narrow "grip" that wanders is no hold: an object held steady for the other hand keeps
+        # the grip point in place. It is an open hand reaching into the scene with its fingers
+        # pointing away from the camera (the thumb-middle span foreshortened); what it does there
+        # is press, each press a dip of the grip point onto the thing pressed and back up.
+        actions += [
+            HandFinding(trace.side, "press", dip_start, dip_end)
+            for dip_start, bottom, dip_end, _ in _dips(trace, _PRESS_LIFT_SHARE)
+            if start <= bottom <= end
+        ]
+    return actions
+
+
+def _stays_put(trace: HandTrace, start: float, end: float) -> bool:
+    """Whether the grip point stays within :data:`_STILL_FRACTION` of the width over [start, end] [s].
+
+    The 5th to 95th percentile range on each axis: a tracker glitch or a jolt from the other hand
+    working on the held object is brief and left out.
+    """
+    centre = trace.centre[trace.window(start, end)]
+    centre = centre[np.isfinite(centre[:, 0])]
+    if not len(centre):
+        return True
+    spread = np.percentile(centre, 95, axis=0) - np.percentile(centre, 5, axis=0)
+    return bool(np.all(spread <= _STILL_FRACTION * trace.width))
 
 
 def actions_from_motion(trace: HandTrace, mirrored: bool = False) -> list[HandFinding]:
@@ -239,7 +274,8 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
     readings = [_read_event(trace, event) for event in force]
     travels = [r.travels(trace.width) for r in readings]
     grasps = _grasping_events(readings, travels)
-    strokes = _stroke_events(readings, travels, grasps)
+    sweeps = [bool(np.hypot(*r.travel) >= _STROKE_FRACTION * trace.width) for r in readings]
+    strokes = _stroke_events(readings, sweeps, grasps)
     transports = [i for i, moves in enumerate(travels) if moves and i not in strokes]
     actions: list[HandFinding] = []
     holding = False
@@ -277,7 +313,50 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
         following = force[i + 1].start if i + 1 < len(force) else trace.times[-1]
         between, holding = _between_events(trace, event.end, following, holding, mirrored)
         actions += between
-    return _wind_back(actions)
+    return _wind_back(_presses_of_idle_grips(_kept_grips(actions)))
+
+
+def _kept_grips(actions: list[HandFinding]) -> list[HandFinding]:
+    """Force-free releases dropped where the hand wipes next without grasping again.
+
+    Wiping rubs a held tool over the surface: a hand that strokes right after a "release" with
+    no new grasp never let go; its grip only looked wider (the hand turned as it carried the tool
+    across the view: perspective).
+    """
+    kept = []
+    for i, action in enumerate(actions):
+        if action.action == "release" and action.event_index is None:
+            following = next((a for a in actions[i + 1 :] if a.arm == action.arm), None)
+            if following is not None and following.action == "wipe":
+                continue
+        kept.append(action)
+    return kept
+
+
+def _presses_of_idle_grips(actions: list[HandFinding]) -> list[HandFinding]:
+    """A contraction read as a grasp that is let go with nothing done in between is a press.
+
+    Nothing is grasped to be let go again untouched: a grip with no twist, carry or stroke between
+    its closing and its opening (only further pushes, or nothing) is fingertips pushed into
+    something. The "closing" is the hand's span foreshortened as it reaches into the scene (fingers
+    pointing away from the camera) and the "opening" the hand turning back to the camera as it
+    withdraws, not a grip. The press spans the contraction (the force event is the push).
+    """
+    dropped: set[int] = set()
+    kept = list(actions)
+    for i, action in enumerate(actions):
+        if action.action != "grasp" or action.event_index is None:
+            continue
+        later = [(j, a) for j, a in enumerate(actions[i + 1 :], i + 1) if a.arm == action.arm]
+        release = next((j for j, a in later if a.action == "release"), None)
+        if release is None:
+            continue
+        if all(a.action == "press" for j, a in later if j < release):
+            same_event = actions[release].event_index == action.event_index
+            end = actions[release].start if same_event else action.end
+            kept[i] = HandFinding(action.arm, "press", action.start, end, action.event_index)
+            dropped.add(release)
+    return [a for j, a in enumerate(kept) if j not in dropped]
 
 
 def _wind_back(actions: list[HandFinding]) -> list[HandFinding]:
@@ -305,11 +384,26 @@ def _wind_back(actions: list[HandFinding]) -> list[HandFinding]:
 
 
 def _grasping_events(readings: list[_EventReading], travels: list[bool]) -> set[int]:
-    """Events that begin with a grasp: the grip closes, or an empty hand starts to carry something."""
+    """Events that begin with a grasp: the grip closes, or an empty hand starts to carry something.
+
+    A carry that starts with no closing of its own took its grip at the contraction just before
+    when that one stayed in place and did not open (nothing is carried without a grip, and a grip
+    taken where the hand stands, e.g. at the image edge or with the fingers hidden, shows no
+    closing): the grasp is that earlier contraction.
+    """
     grasps, holding = set(), False
     for i, reading in enumerate(readings):
         if not holding and (reading.closes or travels[i]):
-            grasps.add(i)
+            earlier = i - 1
+            gripped_before = (
+                not reading.closes
+                and earlier >= 0
+                and earlier not in grasps
+                and not travels[earlier]
+                and not readings[earlier].opens
+                and not readings[earlier].closes
+            )
+            grasps.add(earlier if gripped_before else i)
             holding = True
         if reading.opens:
             holding = False
@@ -332,7 +426,6 @@ def _grasp_before_stroke(trace: HandTrace, event: ForceFinding, since: float, in
 def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
     """How the hand's grip, place and angle change over one contraction."""
     before, after = _GRASP_LOOK_S
-    open_before = trace.extreme(trace.aperture, event.start - before, event.start, "max")
     closed_after = trace.extreme(trace.aperture, event.start, event.start + after, "min")
     end_before, end_after = _RELEASE_LOOK_S
     held = trace.extreme(trace.aperture, event.end - end_before, event.end, "min")
@@ -342,16 +435,63 @@ def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
         wide = trace.window(event.end, event.end + end_after) & (trace.aperture > _OPEN_FACTOR * held)
         moment = float(trace.times[np.flatnonzero(wide)[0]])
         opens = bool(np.hypot(*trace.displacement(event.end, moment)) < _TRAVEL_FRACTION * trace.width)
+    # The grip closes from its widest before the narrowest moment, counted only where the hand
+    # already is at the place it closes: a grip closes where the object is, one that narrows as it
+    # is carried far is perspective. The widest may come after the onset: a hand that comes into
+    # view (from beyond the image edge) as the contraction starts still closes on something.
+    narrowest = _moment_of(trace, closed_after, event.start, event.start + after)
+    near = trace.window(event.start - before, narrowest) & (
+        np.hypot(*(trace.centre - trace.point(narrowest)).T) < _TRAVEL_FRACTION * trace.width
+    )
+    open_near = np.nanmax(trace.aperture[near]) if np.isfinite(trace.aperture[near]).any() else math.nan
+    closes = bool(closed_after < _CLOSE_FRACTION * open_near)
+    gripped = _closed_moment(trace, event, open_near) if closes else event.start
     return _EventReading(
-        closes=bool(closed_after < _CLOSE_FRACTION * open_before),
+        closes=closes,
         opens=bool(opens),
         travel=trace.displacement(event.start, event.end),
-        rotation=trace.rotation(event.start, event.end),
+        rotation=_held_rotation(trace, event, gripped),
     )
 
 
-def _stroke_events(readings: list[_EventReading], travels: list[bool], grasps: set[int]) -> set[int]:
-    """Events that are wipe strokes: consecutive sideways carries that reverse.
+def _closed_moment(trace: HandTrace, event: ForceFinding, open_near: float) -> float:
+    """First time [s] from the onset with the aperture below :data:`_CLOSE_FRACTION` of ``open_near``."""
+    closed = trace.window(event.start, event.end) & (trace.aperture < _CLOSE_FRACTION * open_near)
+    frames = np.flatnonzero(closed)
+    return float(trace.times[frames[0]]) if len(frames) else event.start
+
+
+def _held_rotation(trace: HandTrace, event: ForceFinding, gripped: float) -> float:
+    """Net turn [deg] of the thumb-to-middle line over one contraction, read while the grip holds.
+
+    Counted from ``gripped`` [s] (the moment the grip has closed, for a contraction that closes
+    it: before that the fingers closing on the object swing the line in depth, which is no wrist
+    turn) to the contraction's end, over frames whose aperture is at least
+    :data:`_DEGENERATE_SHARE` of the held grip's median: a line between two nearly touching tips
+    points anywhere (tracker noise).
+    """
+    window = trace.window(gripped, event.end) & np.isfinite(trace.angle)
+    if window.sum() < 2:
+        return trace.rotation(event.start, event.end)
+    held = float(np.median(trace.aperture[window]))
+    frames = np.flatnonzero(window & (trace.aperture >= _DEGENERATE_SHARE * held))
+    if len(frames) < 2:
+        return trace.rotation(event.start, event.end)
+    return float(trace.angle[frames[-1]] - trace.angle[frames[0]])
+
+
+def _moment_of(trace: HandTrace, aperture: float, start: float, end: float) -> float:
+    """The time [s] in [start, end] where the aperture is ``aperture`` (a max or min of the span)."""
+    frames = np.flatnonzero(trace.window(start, end) & (trace.aperture == aperture))
+    return float(trace.times[frames[0]]) if len(frames) else start
+
+
+def _stroke_events(readings: list[_EventReading], sweeps: list[bool], grasps: set[int]) -> set[int]:
+    """Events that are wipe strokes: consecutive sideways sweeps that reverse.
+
+    ``sweeps`` marks the events whose grip point sweeps at least :data:`_STROKE_FRACTION` of the
+    width: a rub over a surface can be short (a small board, or one far from the camera), what makes
+    it a wipe is that it goes back and forth; a press stays in place and a carry does not return.
 
     A carry to a place goes one way; wiping reciprocates. The first stroke may be the event that
     starts the grip (the tool is picked up lightly, below the EMG threshold, and the first firm
@@ -362,7 +502,7 @@ def _stroke_events(readings: list[_EventReading], travels: list[bool], grasps: s
     strokes: set[int] = set()
     for i in range(len(readings) - 1):
         a, b = readings[i], readings[i + 1]
-        candidates = travels[i] and travels[i + 1] and i + 1 not in grasps
+        candidates = sweeps[i] and sweeps[i + 1] and i + 1 not in grasps
         returns = np.hypot(*(a.travel + b.travel)) < _RETURN_FRACTION * np.hypot(*a.travel)
         if candidates and returns and a.travel[0] * b.travel[0] < 0:
             sideways = abs(a.travel[0]) > abs(a.travel[1]) and abs(b.travel[0]) > abs(b.travel[1])
@@ -380,7 +520,12 @@ def _between_events(
         for run_start, run_end, rotation in _rotation_runs(trace, start, end):
             actions.append(_twist(trace.side, run_start, run_end, rotation, None, mirrored))
     else:
-        held = trace.extreme(trace.aperture, start - 0.5, start, "median")
+        # the grip as held, or as narrow as it has looked since (a tool carried away from the
+        # camera looks narrower: its later opening is measured from what the grip looked like then)
+        held = min(
+            trace.extreme(trace.aperture, start - 0.5, start, "median"),
+            trace.extreme(trace.aperture, start, end, "min"),
+        )
         opened = trace.extreme(trace.aperture, start, end, "max")
         moment = _opening(trace, start, end, held) if opened > _OPEN_FACTOR * held else None
         if moment is not None:
@@ -412,7 +557,10 @@ def _strike(traces: dict[str, HandTrace], event: ForceFinding, index: int, mirro
     """A sound's action: a hit by the hand that swings fastest just before the sound (the striking one)."""
     speeds = {side: _speed(trace, event.end - _STRIKE_LOOK_S, event.end) for side, trace in traces.items()}
     known = {side: speed for side, speed in speeds.items() if math.isfinite(speed)}
+    unseen = [side for side in speeds if side not in known]
     side = max(known, key=known.__getitem__) if known else "right"
+    if unseen and known and known[side] < _STILL_SPEED_FRACTION * traces[side].width:
+        side = unseen[0]  # the seen hand rests: the sound was struck by the hand out of the tracker's view
     return HandFinding(side, "hit", event.start, event.end, index)
 
 
@@ -451,7 +599,7 @@ def _side_of(travel: np.ndarray, mirrored: bool) -> str:
     return "right" if (travel[0] > 0) != mirrored else "left"
 
 
-def _grip_spans(trace: HandTrace) -> list[tuple[float, float]]:
+def _grip_spans(trace: HandTrace, closed_fraction: float = _CLOSED_FRACTION) -> list[tuple[float, float]]:
     """(closed, reopened) times [s] of each grip: the aperture below the close share of the open hand's.
 
     The open hand's span is the aperture's :data:`_OPEN_PERCENTILE` th percentile (a hand that
@@ -465,7 +613,7 @@ def _grip_spans(trace: HandTrace) -> list[tuple[float, float]]:
     if usable.sum() < 2:
         return []
     open_span = float(np.percentile(trace.aperture[usable], _OPEN_PERCENTILE))
-    closed = usable & (trace.aperture < _CLOSED_FRACTION * open_span)
+    closed = usable & (trace.aperture < closed_fraction * open_span)
     spans = []
     for first, last in _runs(closed, trace.times, _MERGE_GAP_S * 2):
         if trace.times[last] - trace.times[first] >= _MIN_HOLD_S:
@@ -490,12 +638,13 @@ def _rotation_runs(
     return sorted(runs)
 
 
-def _dips(trace: HandTrace) -> list[tuple[float, float, float, float]]:
+def _dips(trace: HandTrace, rise_share: float = 1.0) -> list[tuple[float, float, float, float]]:
     """(start, bottom, end, fastest descent [px/s]) of each down-and-up dip of the grip point.
 
     On a camera that looks down at the table, a hand lowered onto something moves down the
     image (+y) and back up when lifted; a dip of a few percent of the image width is a press or
-    a strike, slower hand travel between places is not a dip (it does not come back up).
+    a strike, slower hand travel between places is not a dip (it does not come back up). The
+    lift back up must reach ``rise_share`` of the dip depth (:data:`_DIP_FRACTION` of the width).
     """
     y = trace.centre[:, 1]
     seen = np.flatnonzero(np.isfinite(y))
@@ -514,7 +663,7 @@ def _dips(trace: HandTrace) -> list[tuple[float, float, float, float]]:
                 falling, bottom = True, i
         elif y[i] > y[bottom]:
             bottom = i
-        elif y[bottom] - y[i] >= depth:
+        elif y[bottom] - y[i] >= rise_share * depth:
             descent = velocity[top : bottom + 1]
             dips.append(
                 (
