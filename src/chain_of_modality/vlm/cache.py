@@ -39,6 +39,7 @@ CREATE TABLE IF NOT EXISTS replies (
     created REAL NOT NULL
 )
 """
+_OPEN_RETRY_S = 0.05  # wait between attempts to open a cache another process is setting up [s]
 _FIX = "delete it or run with --no-cache"
 
 
@@ -123,20 +124,16 @@ class ResponseCache:
         except sqlite3.DatabaseError as error:
             raise CacheError(f"response cache {self.path}: {error}; {_FIX}") from None
 
-    def _connection(self) -> sqlite3.Connection:
-        """This thread's connection, opened anew after a fork (a connection must not cross processes)."""
-        connection = getattr(self._local, "connection", None)
-        if connection is not None and self._local.pid == os.getpid():
-            return connection
+    def _open(self) -> sqlite3.Connection:
+        """A new connection in WAL mode with the schema in place (closed again if that fails)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        connection = sqlite3.connect(self.path, timeout=self.busy_timeout_s, isolation_level="DEFERRED")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            connection = sqlite3.connect(self.path, timeout=self.busy_timeout_s, isolation_level="DEFERRED")
             connection.execute(f"PRAGMA busy_timeout = {int(self.busy_timeout_s * 1000)}")
             connection.execute("PRAGMA journal_mode = WAL")
             connection.execute("PRAGMA synchronous = NORMAL")
             version = connection.execute("PRAGMA user_version").fetchone()[0]
             if version not in (0, SCHEMA_VERSION):
-                connection.close()
                 raise CacheError(
                     f"response cache {self.path} has schema version {version}, this release reads "
                     f"{SCHEMA_VERSION}; {_FIX}"
@@ -144,8 +141,35 @@ class ResponseCache:
             with connection:
                 connection.execute(_SCHEMA)
                 connection.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-        except (sqlite3.DatabaseError, OSError) as error:
-            raise CacheError(f"response cache {self.path} cannot be used: {error}; {_FIX}") from None
+        except BaseException:
+            connection.close()
+            raise
+        return connection
+
+    def _connection(self) -> sqlite3.Connection:
+        """This thread's connection, opened anew after a fork (a connection must not cross processes)."""
+        connection = getattr(self._local, "connection", None)
+        if connection is not None and self._local.pid == os.getpid():
+            return connection
+        deadline = time.monotonic() + self.busy_timeout_s
+        while True:
+            try:
+                connection = self._open()
+                break
+            except sqlite3.OperationalError as error:
+                # Switching a new file to WAL takes an exclusive lock without waiting on the busy
+                # timeout: processes that open the cache at the same moment wait their turn here.
+                if not _is_lock_error(error) or time.monotonic() > deadline:
+                    raise CacheError(f"response cache {self.path} cannot be used: {error}; {_FIX}") from None
+                time.sleep(_OPEN_RETRY_S)
+            except (sqlite3.DatabaseError, OSError) as error:
+                raise CacheError(f"response cache {self.path} cannot be used: {error}; {_FIX}") from None
         self._local.connection = connection
         self._local.pid = os.getpid()
         return connection
+
+
+def _is_lock_error(error: sqlite3.OperationalError) -> bool:
+    """Whether SQLite refused because another connection holds a lock (worth trying again)."""
+    text = str(error).lower()
+    return "locked" in text or "busy" in text
