@@ -23,15 +23,13 @@ at (x, y) = (-0.469, 0.5) (left) and (0.469, 0.5) (right), facing each other.
 
 from __future__ import annotations
 
-import importlib.resources
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from xml.etree import ElementTree
 
 import mujoco
 
-from chain_of_modality.errors import DependencyNotInstalled
+from chain_of_modality.assets import gym_aloha_assets
 
 _SOURCE_FILE = "bimanual_viperx_transfer_cube.xml"
 _ARM_PREFIX = {"left": "vx300s_left", "right": "vx300s_right"}
@@ -109,20 +107,6 @@ def _aloha_arm(name: str) -> Embodiment:
 
 ALOHA_ARMS: Mapping[str, Embodiment] = {name: _aloha_arm(name) for name in _ARM_PREFIX}
 """The two ViperX arms of ALOHA, by their names in programs (``"left"``, ``"right"``)."""
-
-
-def gym_aloha_assets() -> Path:
-    """Folder of gym-aloha's MJCF files and meshes in site-packages.
-
-    Raises:
-        DependencyNotInstalled: gym-aloha is not installed.
-    """
-    try:
-        return Path(str(importlib.resources.files("gym_aloha") / "assets"))
-    except ModuleNotFoundError:
-        raise DependencyNotInstalled(
-            "the ALOHA robot needs gym-aloha (its arms' MJCF): pip install gym-aloha"
-        ) from None
 
 
 def aloha_spec() -> mujoco.MjSpec:

@@ -11,16 +11,14 @@ facing +y, so their left is -x.
 
 from __future__ import annotations
 
-import importlib.resources
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from chain_of_modality.errors import DependencyNotInstalled
+from chain_of_modality.assets import gym_aloha_assets
 from chain_of_modality.tasks.base import VariationError
 
 TABLE_TOP_Z = 0.0
@@ -53,20 +51,6 @@ _TABLE_RGBA = (0.2, 0.2, 0.2, 1.0)  # gym-aloha's table colour, for the legs
 _WALL_Y = 1.7  # [m]
 _PLACEMENT_TRIES = 300  # draws per object
 _LAYOUT_RESTARTS = 20
-
-
-def gym_aloha_assets() -> Path:
-    """Folder of gym-aloha's MJCF files and meshes in site-packages.
-
-    Raises:
-        DependencyNotInstalled: gym-aloha is not installed.
-    """
-    try:
-        return Path(str(importlib.resources.files("gym_aloha") / "assets"))
-    except ModuleNotFoundError:
-        raise DependencyNotInstalled(
-            "the task scenes need gym-aloha (the ALOHA table and arms): pip install gym-aloha"
-        ) from None
 
 
 def table_spec() -> mujoco.MjSpec:
