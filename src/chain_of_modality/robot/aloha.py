@@ -15,7 +15,11 @@ Changes made to gym-aloha's model, all in ``aloha_spec``:
   a force limit, so that a closed gripper pushes with its force limit (``Grasp``'s force) rather
   than with a force that depends on how far the fingers are from their target;
 - the arm links are gravity-compensated (``gravcomp``), as the real arm's servos hold the arm up;
-  without it the low-gain wrist joints sag by centimetres.
+  without it the low-gain wrist joints sag by centimetres;
+- the joints' dry friction (gym-aloha: 30-60 N m, and 30 N on each finger) is cut to a servo's
+  gearbox friction, and the joints get viscous damping and stiffer wrist gains: with gym-aloha's
+  values a position target within 0.06 rad of the waist (4 cm at the hand) or 1.5 rad of the
+  wrist rotation never moves the joint at all, and a 2 N grip cannot close the fingers.
 
 Coordinates are the scene's: metres, z up, the table top at z = 0; the arm bases stand on the table
 at (x, y) = (-0.469, 0.5) (left) and (0.469, 0.5) (right), facing each other.
@@ -40,6 +44,23 @@ _FINGER_SQUEEZE = (0.0, 0.0)  # [m] closing target 21 mm past the fingers' close
 _FINGER_KP = 3000.0  # [N/m] finger position gain: saturates at the force limit within a few mm
 _FINGER_KV = 8.0  # [N s/m] finger damping
 _GRIPPER_FORCE_RANGE = (2.0, 30.0)  # [N] per finger, at Grasp force 0 and 100
+# Per arm joint: (position gain [N m/rad], damping [N m s/rad], dry friction [N m]); the large joints
+# keep gym-aloha's gains.
+_JOINT_GAINS = {
+    "waist": (800.0, 60.0, 0.5),
+    "shoulder": (1600.0, 120.0, 0.5),
+    "elbow": (800.0, 60.0, 0.5),
+    "forearm_roll": (100.0, 6.0, 0.1),
+    "wrist_angle": (200.0, 10.0, 0.1),
+    "wrist_rotate": (100.0, 4.0, 0.1),
+}
+_JOINT_ARMATURE = 0.02  # [kg m^2] reflected rotor inertia of the servos; keeps the light wrist stable
+_FINGER_FRICTION = 0.5  # [N]
+# MuJoCo's joint limits are soft in proportion to the moving mass: on a 35 g finger the default limit
+# yields by centimetres under a 30 N squeeze (the fingers cross). The gripper's reflected rotor
+# inertia and a stiffer limit keep the fingers within a couple of millimetres of their stop.
+_FINGER_ARMATURE = 0.2  # [kg]
+_FINGER_LIMIT_SOLREF = (0.005, 1.0)  # (time constant [s], damping ratio)
 _HOME = (0.0, -0.96, 1.16, 0.0, -0.3, 0.0)  # [rad] gym-aloha's keyframe pose of each arm
 _EE_OFFSET = (
     0.13,
@@ -149,6 +170,20 @@ def aloha_spec() -> mujoco.MjSpec:
         for name, body in bodies.items():
             if name.startswith(prefix):
                 body.gravcomp = 1.0
+        for joint_name in _ARM_JOINTS:
+            kp, kv, friction = _JOINT_GAINS[joint_name]
+            joint = spec.joint(f"{prefix}/{joint_name}")
+            joint.frictionloss = friction
+            joint.damping = [kv, 0, 0]
+            joint.armature = _JOINT_ARMATURE
+            actuator = actuators[f"{prefix}/{joint_name}"]
+            actuator.gainprm[0] = kp
+            actuator.biasprm[1] = -kp
+        for finger in _FINGER_JOINTS:
+            joint = spec.joint(f"{prefix}/{finger}")
+            joint.frictionloss = _FINGER_FRICTION
+            joint.armature = _FINGER_ARMATURE
+            joint.solref_limit = list(_FINGER_LIMIT_SOLREF)
     return spec
 
 

@@ -19,3 +19,15 @@ class UnreachableTargetError(RobotError):
 
 class SimulationDivergedError(RobotError):
     """The physics became invalid (NaN state or a MuJoCo warning); the message names the warning."""
+
+
+class UnknownObjectError(RobotError):
+    """A name is not one of the scene's objects (nor an alias of one); the message lists the names."""
+
+
+class ObjectNotVisibleError(RobotError):
+    """``Find`` sees no pixel of the object from the robot's camera; the message says which camera."""
+
+
+class SkillArgumentError(RobotError):
+    """A skill's argument is of the wrong kind or out of range; the message gives the valid values."""

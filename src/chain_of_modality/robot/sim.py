@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -37,6 +37,10 @@ class Simulation:
         self._steps_per_control = max(1, round(control_dt / model.opt.timestep))
         self._wall = 0.0  # [s] spent in mj_step
         self._simulated = 0.0  # [s] of physics time stepped
+        self.observers: list[Callable[[Simulation], None]] = []
+        """Called after every physics step (task judges catch brief contacts such as a drum strike)."""
+        self.control_observers: list[Callable[[Simulation], None]] = []
+        """Called after every control period (video frames)."""
         mujoco.mj_forward(model, self.data)
 
     @classmethod
@@ -88,6 +92,15 @@ class Simulation:
         Raises:
             SimulationDivergedError: the state became NaN or MuJoCo issued a warning.
         """
+        if self.observers:
+            for _ in range(n):
+                self._advance(1)
+                for observe in self.observers:
+                    observe(self)
+        else:
+            self._advance(n)
+
+    def _advance(self, n: int) -> None:
         started = time.perf_counter()
         mujoco.mj_step(self.model, self.data, nstep=n)
         self._wall += time.perf_counter() - started
@@ -97,10 +110,13 @@ class Simulation:
     def step_control(self) -> None:
         """Advance one control period (``control_dt``)."""
         self.step(self._steps_per_control)
+        for observe in self.control_observers:
+            observe(self)
 
     def run_for(self, seconds: float) -> None:
-        """Advance ``seconds`` of physics time with the current targets."""
-        self.step(max(0, round(seconds / self.model.opt.timestep)))
+        """Advance ``seconds`` of physics time with the current targets, in control periods."""
+        for _ in range(max(0, round(seconds / self.control_dt))):
+            self.step_control()
 
     def site_pos(self, name: str) -> np.ndarray:
         """World position of the named site [m], shape (3,)."""
@@ -117,6 +133,35 @@ class Simulation:
     def actuator_force(self, name: str) -> float:
         """Force the named actuator applies now [N or N m]."""
         return float(self.data.actuator(name).force[0])
+
+    def subtree(self, names: Iterable[str]) -> frozenset[int]:
+        """Ids of the named bodies and of all their descendants."""
+        roots = {self.model.body(name).id for name in names}
+        found = set()
+        for body in range(1, self.model.nbody):
+            walk = body
+            while walk > 0 and walk not in roots:
+                walk = int(self.model.body_parentid[walk])
+            if walk > 0:
+                found.add(body)
+        return frozenset(found)
+
+    def gripper_bodies(self, arm: Embodiment) -> frozenset[int]:
+        """Ids of the arm's gripper: the body its last joint moves, with the fingers and all below."""
+        model = self.model
+        return self.subtree([model.body(model.jnt_bodyid[model.joint(arm.joints[-1]).id]).name])
+
+    def contact_force(self, bodies_a: frozenset[int], bodies_b: frozenset[int]) -> float:
+        """Sum of the normal contact forces [N] between geoms of ``bodies_a`` and of ``bodies_b`` now."""
+        total = 0.0
+        wrench = np.zeros(6)
+        for i in range(self.data.ncon):
+            contact = self.data.contact[i]
+            b1, b2 = int(self.model.geom_bodyid[contact.geom1]), int(self.model.geom_bodyid[contact.geom2])
+            if (b1 in bodies_a and b2 in bodies_b) or (b2 in bodies_a and b1 in bodies_b):
+                mujoco.mj_contactForce(self.model, self.data, i, wrench)
+                total += abs(wrench[0])
+        return total
 
     def _check(self) -> None:
         for index, warning in enumerate(self.data.warning):

@@ -1,93 +1,139 @@
-"""The first skills of the skill API (``Move_to``, ``Grasp``, ``Release``) on a simulated robot.
+"""The reaching and gripping skills: ``Move_to``, ``Grasp``, ``Release``, ``Lift``.
 
-A program calls the skills by name; ``Skills`` binds them to one ``Simulation`` and the robot's
-arms. Each skill blocks until the motion is done in simulation time.
+Each is a short controller made of the motions in ``motion``: find the object, choose how to
+approach it from what the camera sees (from above, or from the side when something stands on
+it, as a cap on a bottle), move, close the fingers with the asked force.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
+import mujoco
 import numpy as np
 
 from chain_of_modality.robot.aloha import Embodiment
-from chain_of_modality.robot.errors import RobotError, UnknownArmError
-from chain_of_modality.robot.ik import plan_motion, solve_ik
-from chain_of_modality.robot.sim import Simulation
+from chain_of_modality.robot.errors import UnreachableTargetError
+from chain_of_modality.robot.ik import solve_ik
+from chain_of_modality.robot.motion import (
+    ee_orientation,
+    ee_pos,
+    move_linear,
+    move_to_pose,
+    side_on,
+    top_down,
+)
+from chain_of_modality.robot.perception import Location
+from chain_of_modality.robot.world import Robot
 
-_JOINT_SPEED = 1.0  # [rad/s] of the joint that moves furthest in a Move_to
-_MIN_MOVE_TIME = 0.5  # [s]
-_SETTLE_TIME = 0.3  # [s] held at the end of a Move_to
+HOVER = 0.06
+"""[m] ``Move_to`` an object stops this far above its top."""
+
+LIFT_HEIGHT = 0.1
+"""[m] ``Lift`` raises the hand this much."""
+
 _GRIPPER_TIME = 0.6  # [s] for the fingers to close or open
+_TOP_GRIP_DEPTH = 0.012  # [m] the pads' centre below an object's top in a grasp from above
+_SIDE_GRIP_HEIGHT = 0.45  # share of an object's height where a side grasp holds it
+_SIDE_APPROACH = 0.08  # [m] a side grasp starts this far back from the object
+_AT_OBJECT = 0.015  # [m] the hand is already at an object when its pads are this close to the grasp point
 
 
-class Skills:
-    """The skill API on one simulated robot.
+def gripper_force(arm: Embodiment, force: float) -> float:
+    """Force limit of each finger actuator [N] for a ``Grasp`` force on the 0-100 scale."""
+    low, high = arm.gripper_force_range
+    return low + (high - low) * force / 100
 
-    Args:
-        sim: the simulation the robot is in.
-        arms: the robot's arms by name (e.g. ``ALOHA_ARMS``).
-    """
 
-    def __init__(self, sim: Simulation, arms: Mapping[str, Embodiment]) -> None:
-        self.sim = sim
-        self.arms = dict(arms)
+def close_gripper(robot: Robot, arm: Embodiment, force: float) -> None:
+    """Close the fingers, each pushing with at most ``gripper_force(arm, force)``."""
+    for actuator in arm.gripper_actuators:
+        robot.sim.set_force_limit(actuator, gripper_force(arm, force))
+    robot.sim.set_targets(dict(zip(arm.gripper_actuators, arm.gripper_closed, strict=True)))
+    robot.sim.run_for(_GRIPPER_TIME)
 
-    def Move_to(self, arm: str, target: Sequence[float], orientation: Sequence[float] | None = None) -> None:
-        """Move ``arm``'s end effector to ``target`` (x, y, z) [m] along a smooth joint-space path.
 
-        ``orientation`` is an optional quaternion (w, x, y, z) of the end effector in the world.
+def open_gripper(robot: Robot, arm: Embodiment) -> None:
+    """Open the fingers fully."""
+    for actuator in arm.gripper_actuators:
+        robot.sim.set_force_limit(actuator, arm.gripper_force_range[1])
+    robot.sim.set_targets(dict(zip(arm.gripper_actuators, arm.gripper_open, strict=True)))
+    robot.sim.run_for(_GRIPPER_TIME)
 
-        Raises:
-            UnknownArmError: ``arm`` is not one of the robot's arms.
-            UnreachableTargetError: the target is out of the arm's reach.
-        """
-        embodiment = self._arm(arm)
-        solution = solve_ik(self.sim.model, embodiment, self.sim.data.qpos, target, orientation)
-        start = self.sim.targets(embodiment.actuators)
-        travel = float(np.max(np.abs(np.asarray(solution.joints) - start)))
-        duration = max(_MIN_MOVE_TIME, travel / _JOINT_SPEED)
-        for q in plan_motion(start, solution.joints, duration, self.sim.control_dt)[1:]:
-            self.sim.set_targets(dict(zip(embodiment.actuators, q, strict=True)))
-            self.sim.step_control()
-        self.sim.run_for(_SETTLE_TIME)
 
-    def Grasp(self, arm: str, force: float = 50) -> None:
-        """Close ``arm``'s gripper, squeezing with ``force`` on a 0-100 scale.
+def best_orientation(
+    robot: Robot, arm: Embodiment, position: Sequence[float], yaw: float = 0.0
+) -> np.ndarray | None:
+    """Pointing down if the arm can reach ``position`` so, else None (any orientation)."""
+    orientation = top_down(robot, arm, yaw)
+    try:
+        solve_ik(robot.sim.model, arm, robot.sim.data.qpos, position, orientation)
+    except UnreachableTargetError:
+        return None
+    return orientation
 
-        The force maps linearly onto each finger actuator's force limit:
-        ``low + (high - low) * force / 100`` newtons, with (low, high) the arm's
-        ``gripper_force_range`` (2-30 N per finger on the ViperX). The fingers' closing target lies
-        past their closed limit, so a closed gripper pushes with exactly that force.
 
-        Raises:
-            UnknownArmError: ``arm`` is not one of the robot's arms.
-            RobotError: ``force`` is outside 0-100.
-        """
-        embodiment = self._arm(arm)
-        if not 0 <= force <= 100:
-            raise RobotError(f"Grasp force must be between 0 and 100, got {force}")
-        low, high = embodiment.gripper_force_range
-        for actuator in embodiment.gripper_actuators:
-            self.sim.set_force_limit(actuator, low + (high - low) * force / 100)
-        self.sim.set_targets(dict(zip(embodiment.gripper_actuators, embodiment.gripper_closed, strict=True)))
-        self.sim.run_for(_GRIPPER_TIME)
+def move_to(robot: Robot, arm: Embodiment, target: Location | Sequence[float]) -> None:
+    """Bring the end effector above an object (``HOVER`` over its top) or to a raw point."""
+    if isinstance(target, Location):
+        goal = np.array([target[0], target[1], target.high[2] + HOVER])
+    else:
+        goal = np.asarray(target, dtype=float)
+    move_to_pose(robot, arm, goal, best_orientation(robot, arm, goal))
 
-    def Release(self, arm: str) -> None:
-        """Open ``arm``'s gripper fully.
 
-        Raises:
-            UnknownArmError: ``arm`` is not one of the robot's arms.
-        """
-        embodiment = self._arm(arm)
-        for actuator in embodiment.gripper_actuators:
-            self.sim.set_force_limit(actuator, embodiment.gripper_force_range[1])
-        self.sim.set_targets(dict(zip(embodiment.gripper_actuators, embodiment.gripper_open, strict=True)))
-        self.sim.run_for(_GRIPPER_TIME)
+def grasp(robot: Robot, arm: Embodiment, location: Location | None, force: float) -> None:
+    """Close the gripper with ``force`` (0-100), first reaching ``location``'s object if given."""
+    if location is not None:
+        if location.covered:
+            _approach_side(robot, arm, location)
+        else:
+            _approach_top(robot, arm, location)
+    close_gripper(robot, arm, force)
 
-    def _arm(self, name: str) -> Embodiment:
-        try:
-            return self.arms[name]
-        except (KeyError, TypeError):
-            valid = ", ".join(repr(arm) for arm in self.arms)
-            raise UnknownArmError(f"unknown arm {name!r}; the arms are: {valid}") from None
+
+def _approach_top(robot: Robot, arm: Embodiment, location: Location) -> None:
+    """From above, fingers closing across the object's narrow side."""
+    point = np.array([location[0], location[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
+    if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
+        return
+    across = np.arctan2(location.axis[1], location.axis[0]) + np.pi / 2  # close across the long axis
+    default = top_down(robot, arm)
+    closing = _closing_axis(default)
+    yaw = _wrap_half_turn(across - np.arctan2(closing[1], closing[0]))
+    orientation = top_down(robot, arm, yaw)
+    open_gripper(robot, arm)
+    move_to_pose(robot, arm, point + [0, 0, HOVER], orientation)
+    move_linear(robot, arm, point, orientation)
+
+
+def _approach_side(robot: Robot, arm: Embodiment, location: Location) -> None:
+    """From the arm's side, horizontally, at ``_SIDE_GRIP_HEIGHT`` of the object's height."""
+    point = np.array([location[0], location[1], location.high[2] * _SIDE_GRIP_HEIGHT])
+    if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
+        return
+    model = robot.sim.model
+    base = robot.sim.data.xpos[model.jnt_bodyid[model.joint(arm.joints[0]).id]]
+    direction = point[:2] - base[:2]
+    direction /= np.linalg.norm(direction)
+    orientation = side_on(direction)
+    start = point - _SIDE_APPROACH * np.array([direction[0], direction[1], 0.0])
+    open_gripper(robot, arm)
+    move_to_pose(robot, arm, start, orientation)
+    move_linear(robot, arm, point, orientation)
+
+
+def lift(robot: Robot, arm: Embodiment, height: float = LIFT_HEIGHT) -> None:
+    """Raise the end effector straight up by ``height``, keeping its orientation."""
+    move_linear(robot, arm, ee_pos(robot, arm) + [0, 0, height], ee_orientation(robot, arm))
+
+
+def _closing_axis(orientation: np.ndarray) -> np.ndarray:
+    matrix = np.zeros(9)
+    mujoco.mju_quat2Mat(matrix, orientation)
+    return matrix.reshape(3, 3)[:, 1]
+
+
+def _wrap_half_turn(angle: float) -> float:
+    """The angle in [-pi/2, pi/2): a parallel gripper closes the same way at angle and angle + pi."""
+    return float((angle + np.pi / 2) % np.pi - np.pi / 2)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.gl import offscreen_renderer
 from chain_of_modality.hands.tracks import HandTracks
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.synth.animate import Animation
@@ -177,7 +177,7 @@ class DemoRendering:
     def frames(self) -> Iterator[RenderedFrame]:
         """Render every frame in order (colour and labels), recording the fingertips on the way."""
         if self._renderer is None:
-            self._renderer = _renderer(self.model, self.width, self.height)
+            self._renderer = offscreen_renderer(self.model, self.width, self.height)
         renderer = self._renderer
         colour_option, label_option = mujoco.MjvOption(), mujoco.MjvOption()
         colour_option.geomgroup[SHADOW_GROUP] = 1  # groups 3-5 are hidden by default
@@ -250,17 +250,6 @@ class DemoRendering:
                 inside = depth[h, t] > 0 and 0 <= x < self.width and 0 <= y < self.height
                 if inside:
                     self._occluded[frame, h, t] = labels[int(y), int(x)] not in self._hand_labels[side]
-
-
-def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
-    """An offscreen renderer, or an error that says how to get one on a machine without a screen."""
-    try:
-        return mujoco.Renderer(model, height, width)
-    except mujoco.FatalError as error:
-        raise ChainOfModalityError(
-            f"MuJoCo cannot create an OpenGL context ({str(error).split(',')[0]}); without a screen set "
-            "MUJOCO_GL=egl (Mesa EGL) or MUJOCO_GL=osmesa (apt-get install libosmesa6)"
-        ) from None
 
 
 def render_performance(

@@ -24,6 +24,7 @@ from chain_of_modality.plan import TaskPlan
 if TYPE_CHECKING:
     import mujoco
 
+    from chain_of_modality.robot.sim import Simulation
     from chain_of_modality.synth.performance import Performance
 
 ForceModality = typing.Literal["emg", "audio"]
@@ -54,6 +55,58 @@ class Variation:
             VariationError: a field is missing, unknown or of the wrong type.
         """
         return decode_json(cls, document, cls.__name__)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Whether a robot did the task, read from the physics.
+
+    Attributes:
+        success: the task's success check passed.
+        detail: one line for people: what was measured against what was needed.
+        measures: the measured quantities by name (JSON-able), e.g. ``{"cap_turn_deg": 212.0}``.
+    """
+
+    success: bool
+    detail: str
+    measures: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON types."""
+        return {"success": self.success, "detail": self.detail, "measures": _to_json(dict(self.measures))}
+
+
+class Judge(typing.Protocol):
+    """A task's success check on one robot trial.
+
+    It is made before the program runs, so that it can watch the physics while it does
+    (``Simulation.observers``), and is asked for the outcome at the end.
+    """
+
+    def outcome(self) -> Outcome:
+        """The trial's outcome, from what the physics did."""
+        ...
+
+
+@dataclass(frozen=True)
+class RobotTask:
+    """What a task adds for robots: its trial scenes, success check and hand-written oracle.
+
+    Attributes:
+        reference: ``() -> Variation``, the task's reference demonstration (fixed control
+            parameters); ``com oracle`` and ``com execute`` without a demo use it.
+        trial_variation: ``(variation, rng, unseen) -> Variation``, a new scene for one robot
+            trial: the control parameters of ``variation`` (what the program encodes: counts,
+            forces, directions, order) with a fresh draw of what the paper randomises (placement,
+            bottle types, marker shapes and colours; ``unseen`` asks for the unseen objects).
+        judge: ``(variation, sim) -> Judge``, the success check of one trial.
+        oracle: ``(variation) -> str``, the hand-written program (imports only from ``skills``).
+    """
+
+    reference: Callable[[], Variation]
+    trial_variation: Callable[[Any, np.random.Generator, bool], Variation]
+    judge: Callable[[Any, Simulation], Judge]
+    oracle: Callable[[Any], str]
 
 
 @dataclass(frozen=True)
@@ -88,6 +141,7 @@ class Task:
         add_objects: ``(spec, variation) -> None``, adds the objects to a scene.
         ground_truth_plan: ``(variation) -> TaskPlan``, the human-level plan without spans.
         perform: ``(variation, rng) -> Performance``, the scripted human demonstration.
+        robot: the robot side (trials, success, oracle); None for a task robots do not do.
     """
 
     name: str
@@ -102,6 +156,7 @@ class Task:
     add_objects: Callable[[mujoco.MjSpec, Any], None]
     ground_truth_plan: Callable[[Any], TaskPlan]
     perform: Callable[[Any, np.random.Generator], Performance]
+    robot: RobotTask | None = None
 
     def variation(self, rng: np.random.Generator, **overrides: Any) -> Variation:
         """Sample a variation with some values fixed, checking the override names first.

@@ -37,6 +37,10 @@ WORKSPACE = ((-0.22, 0.22), (0.36, 0.66))
 """((x_min, x_max), (y_min, y_max)) [m] where task objects go: in reach of a seated person and
 of both ALOHA arms (bases at x = -0.469 and 0.469, y = 0.5)."""
 
+ROBOT_BASE_DISCS = ((-0.469, 0.5, 0.2), (0.469, 0.5, 0.2))
+"""(x, y, radius) [m] around the ALOHA arm bases, kept free of objects in robot trials (pass them
+to ``sample_distractors`` as occupied): an object there blocks an arm's shoulder."""
+
 HAND_REST = {"left": (-0.2, 0.33), "right": (0.2, 0.33)}
 """Where the person's palms rest on the table between actions, (x, y) [m]."""
 

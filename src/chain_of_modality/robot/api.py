@@ -1,0 +1,187 @@
+"""The skill API that robot programs call: the same eleven skills on every robot.
+
+A program sees only the functions of :meth:`SkillAPI.namespace` (``from skills import Grasp``);
+each checks its arguments, then runs its controller on the robot, blocking until the motion is done
+in simulation time. The docstrings below are the API's documentation for programs: the model that
+writes code is shown them as they are.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from chain_of_modality.plan.skills import ANGLE_RANGE, FORCE_RANGE, MOTION_DIRECTIONS, TWIST_DIRECTIONS
+from chain_of_modality.robot import contact, insert, skills, twist, wipe
+from chain_of_modality.robot.errors import SkillArgumentError
+from chain_of_modality.robot.perception import Location
+from chain_of_modality.robot.world import Robot
+
+Target = str | Sequence[float]
+"""An object's name (or alias), or a position ``(x, y, z)`` [m] such as ``Find`` returns."""
+
+SKILL_NAMES = (
+    "Find",
+    "Move_to",
+    "Grasp",
+    "Release",
+    "Twist",
+    "Push_towards",
+    "Insert",
+    "Press",
+    "Hit",
+    "Wipe",
+    "Lift",
+)
+"""The names a program may import from ``skills``."""
+
+
+class SkillAPI:
+    """The skills of one robot in one scene, as programs call them.
+
+    Args:
+        robot: the robot they move.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+
+    def namespace(self) -> dict[str, Callable[..., object]]:
+        """The skills by name, for a program's ``from skills import ...``."""
+        return {name: getattr(self, name) for name in SKILL_NAMES}
+
+    def Find(self, name: str) -> Location:
+        """Locate an object by name with the robot's camera.
+
+        Returns the mean (x, y, z) [m] of the object's visible surface, a 3-tuple that can be
+        indexed or passed as the ``target`` of other skills. Raises an error if the object is not
+        seen or not in the scene (the message lists the scene's objects).
+        """
+        return self.robot.find(name)
+
+    def Move_to(self, arm: str, target: Target, force: float | None = None) -> None:
+        """Move the arm's hand to a target.
+
+        The target is an object (by name or ``Find`` result: the hand stops above it) or a raw
+        (x, y, z) point [m]. With a ``force`` (0-100) the hand, or what it holds, is pushed
+        against the target with that force.
+        """
+        embodiment = self.robot.arm(arm)
+        if force is None:
+            goal = self.robot.find(target) if isinstance(target, str) else target
+            skills.move_to(self.robot, embodiment, self._point_or_location(goal))
+        else:
+            insert.push_towards(self.robot, embodiment, self._location(target), _force(force))
+
+    def Grasp(self, arm: str, object: str | None = None, force: float = 50) -> None:
+        """Close the arm's gripper with a grip ``force`` (0-100: light < 34 <= medium < 67 <= firm).
+
+        With an ``object`` the hand first reaches it (from above, or from the side if something
+        stands on it); without one it closes where it is.
+        """
+        embodiment = self.robot.arm(arm)
+        grip = _force(force)
+        location = None if object is None else self._location(object)
+        skills.grasp(self.robot, embodiment, location, grip)
+        self.robot.held[arm] = None if location is None else location.name
+
+    def Release(self, arm: str, object: str | None = None) -> None:
+        """Open the arm's gripper and let go of what it holds (``object`` is only documentation)."""
+        embodiment = self.robot.arm(arm)
+        if object is not None:
+            self.robot.object_name(object)
+        skills.open_gripper(self.robot, embodiment)
+        self.robot.held[arm] = None
+
+    def Twist(self, arm: str, direction: str, angle: float) -> None:
+        """Rotate the arm's wrist by ``angle`` degrees, turning what the hand holds.
+
+        ``direction`` is 'clockwise' or 'counterclockwise', seen from above.
+        """
+        embodiment = self.robot.arm(arm)
+        twist.twist(self.robot, embodiment, _choice(direction, TWIST_DIRECTIONS, "direction"), _angle(angle))
+
+    def Push_towards(self, arm: str, target: Target, force: float) -> None:
+        """Push the held or touched object towards a target with a ``force`` (0-100)."""
+        embodiment = self.robot.arm(arm)
+        insert.push_towards(self.robot, embodiment, self._location(target), _force(force))
+
+    def Insert(self, arm: str, target: Target, force: float) -> None:
+        """Insert the held object into a receptacle (``target``), pushing with ``force`` (0-100)."""
+        embodiment = self.robot.arm(arm)
+        insert.insert(self.robot, embodiment, self._location(target), _force(force))
+
+    def Press(self, arm: str, object: Target, force: float) -> None:
+        """Press down on an object with the closed hand with ``force`` (0-100), then let go."""
+        embodiment = self.robot.arm(arm)
+        contact.press(self.robot, embodiment, self._location(object), _force(force))
+
+    def Hit(self, arm: str, object: Target, force: float) -> None:
+        """Strike an object once from above; ``force`` (0-100) sets the strike's speed and loudness."""
+        embodiment = self.robot.arm(arm)
+        contact.hit(self.robot, embodiment, self._location(object), _force(force))
+
+    def Wipe(self, arm: str, object: Target, force: float, direction: str | None = None) -> None:
+        """Wipe the held tool across a surface (``object``), pressing with ``force`` (0-100).
+
+        One stroke towards ``direction``: 'left', 'right', 'forward' or 'backward', as seen by
+        the person facing the table.
+        """
+        embodiment = self.robot.arm(arm)
+        chosen = None if direction is None else _choice(direction, MOTION_DIRECTIONS, "direction")
+        wipe.wipe(self.robot, embodiment, self._location(object), _force(force), chosen)
+
+    def Lift(self, arm: str, object: str | None = None) -> None:
+        """Raise the arm's hand (and what it holds) straight up by 10 cm."""
+        embodiment = self.robot.arm(arm)
+        if object is not None:
+            self.robot.object_name(object)
+        skills.lift(self.robot, embodiment)
+
+    def _location(self, target: object) -> Location:
+        if isinstance(target, str):
+            return self.robot.find(target)
+        point = self._point_or_location(target)
+        return point if isinstance(point, Location) else Location(np.array([point]), "point")
+
+    def _point_or_location(self, target: object) -> Location | np.ndarray:
+        if isinstance(target, Location):
+            return target
+        if isinstance(target, Sequence) and not isinstance(target, str) and len(target) == 3:
+            values = [_number(v, "target") for v in target]
+            return np.array(values)
+        raise SkillArgumentError(
+            f"target must be an object's name or an (x, y, z) position such as Find returns, got {target!r}"
+        )
+
+
+def _number(value: object, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise SkillArgumentError(f"{what} must be a number, got {value!r}")
+    if not math.isfinite(float(value)):
+        raise SkillArgumentError(f"{what} must be finite, got {value!r}")
+    return float(value)
+
+
+def _force(value: object) -> float:
+    force = _number(value, "force")
+    low, high = FORCE_RANGE
+    if not low <= force <= high:
+        raise SkillArgumentError(f"force must be between {low:g} and {high:g}, got {force:g}")
+    return force
+
+
+def _angle(value: object) -> float:
+    angle = _number(value, "angle")
+    low, high = ANGLE_RANGE
+    if not low <= angle <= high:
+        raise SkillArgumentError(f"angle must be between {low:g} and {high:g} degrees, got {angle:g}")
+    return angle
+
+
+def _choice(value: object, choices: tuple[str, ...], what: str) -> str:
+    if value not in choices:
+        raise SkillArgumentError(f"{what} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return str(value)

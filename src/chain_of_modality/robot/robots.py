@@ -1,0 +1,62 @@
+"""The robots programs can run on, by name (``--robot aloha``)."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import mujoco
+
+from chain_of_modality.robot.aloha import ALOHA_ARMS, Embodiment, aloha_spec
+from chain_of_modality.robot.errors import RobotError
+
+
+class UnknownRobotError(RobotError):
+    """A robot name is not one of :data:`ROBOTS`; the message lists them."""
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """A robot: its arms, and how its bodies go into a scene.
+
+    Attributes:
+        name: as on the command line.
+        summary: one line for listings.
+        arms: the arms by program name.
+        spec: ``() -> MjSpec`` of the robot alone, in the scene's frame (table top at z = 0).
+    """
+
+    name: str
+    summary: str
+    arms: Mapping[str, Embodiment]
+    spec: Callable[[], mujoco.MjSpec]
+
+    def attach(self, scene: mujoco.MjSpec) -> frozenset[str]:
+        """Attach the robot into ``scene`` (changed in place); returns the names of its bodies."""
+        robot = self.spec()
+        names = frozenset(body.name for body in robot.bodies if body.name)
+        frame = scene.worldbody.add_frame(name=self.name)
+        scene.attach(robot, frame=frame, prefix="")
+        return names
+
+
+ROBOTS: dict[str, RobotModel] = {
+    "aloha": RobotModel(
+        "aloha", "bimanual ViperX 300 S (ALOHA), from gym-aloha's MJCF", ALOHA_ARMS, aloha_spec
+    ),
+}
+"""Every robot by name."""
+
+
+def get_robot(name: str) -> RobotModel:
+    """The robot called ``name``.
+
+    Raises:
+        UnknownRobotError: no such robot; the message lists the robots.
+    """
+    if name in ROBOTS:
+        return ROBOTS[name]
+    close = difflib.get_close_matches(name, list(ROBOTS), n=1)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    raise UnknownRobotError(f"unknown robot {name!r}; {hint}robots are {', '.join(sorted(ROBOTS))}")

@@ -1,0 +1,190 @@
+"""Robot trials: a program run on a robot in a task's scene, judged by the task's physics.
+
+``make_trial`` is what the sandbox's child process calls to get the skills a program may use
+(``codegen.sandbox.run_program``'s factory); ``run_trials`` runs one program in N randomised
+scenes. Nothing here knows a task or a robot by name: both come from their registries.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.robot.api import SKILL_NAMES, SkillAPI
+from chain_of_modality.robot.robots import get_robot
+from chain_of_modality.robot.sim import Simulation
+from chain_of_modality.robot.video import TrialVideo
+from chain_of_modality.robot.world import Robot
+from chain_of_modality.tasks import Task, Variation, get_task
+from chain_of_modality.tasks.scene import table_spec
+
+_ZNEAR = 0.005  # near clipping plane, a share of the scene's extent (~7 m): 3 cm, so cameras see the table
+
+FACTORY = f"{__name__}:make_trial"
+"""Import path of the sandbox factory of robot trials."""
+
+
+class NotARobotTaskError(ChainOfModalityError):
+    """The task has no robot side (no success check, no oracle); the message lists those that do."""
+
+
+def robot_task(task: Task):
+    """The task's robot side.
+
+    Raises:
+        NotARobotTaskError: the task has none.
+    """
+    if task.robot is None:
+        from chain_of_modality.tasks import TASKS
+
+        valid = ", ".join(sorted(name for name, t in TASKS.items() if t.robot is not None))
+        raise NotARobotTaskError(f"task {task.name!r} has no robot trials; tasks with them: {valid}")
+    return task.robot
+
+
+def build_robot(task: Task, variation: Variation, robot: str = "aloha") -> Robot:
+    """The task's scene for ``variation`` with the robot in it, arms at home."""
+    model = get_robot(robot)
+    spec = table_spec()
+    task.add_objects(spec, variation)
+    bodies = model.attach(spec)
+    spec.visual.map.znear = _ZNEAR
+    sim = Simulation.from_spec(spec)
+    sim.reset_home(model.arms.values())
+    return Robot(sim, model.arms, {name: task.aliases.get(name, ()) for name in task.objects}, bodies)
+
+
+@dataclass
+class Trial:
+    """One trial in the sandbox's child: the skills for the program, the judge watching them.
+
+    Attributes:
+        robot: the robot in the scene.
+        judge: the task's success check.
+        video: the recorder, when a video was asked for.
+        video_path: where the video goes.
+    """
+
+    robot: Robot
+    judge: Any
+    video: TrialVideo | None = None
+    video_path: str | None = None
+
+    def namespace(self) -> dict[str, Callable[..., object]]:
+        """The skills a program may import."""
+        return SkillAPI(self.robot).namespace()
+
+    def finish(self, error: str | None) -> dict[str, Any]:
+        """The outcome (even after an error: what the physics did until then), video written."""
+        outcome = self.judge.outcome().to_json()
+        if error is not None:
+            outcome["success"] = False
+            outcome["detail"] = f"{outcome['detail']}; the program stopped: {error}"
+        if self.video is not None and self.video_path is not None:
+            outcome["video_frames"] = self.video.save(self.video_path)
+        outcome["sim_seconds"] = round(self.robot.sim.time, 3)
+        outcome["real_time_factor"] = round(self.robot.sim.real_time_factor, 1)
+        self.robot.close()
+        return outcome
+
+
+def make_trial(
+    task: str, variation: Mapping[str, Any], robot: str = "aloha", video: str | None = None
+) -> Trial:
+    """Build one trial (the sandbox factory): scene, robot, judge, optional video recorder."""
+    chosen = get_task(task)
+    side = robot_task(chosen)
+    scene = chosen.variation_from_json(variation)
+    built = build_robot(chosen, scene, robot)
+    judge = side.judge(scene, built.sim)
+    recorder = TrialVideo(built.sim) if video else None
+    return Trial(built, judge, recorder, video)
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One trial of a program: its scene, whether it succeeded, what stopped it."""
+
+    index: int
+    variation: dict[str, Any]
+    success: bool
+    detail: str
+    stopped: str | None = None
+    message: str | None = None
+    calls: int = 0
+    measures: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON types."""
+        return {
+            "trial": self.index,
+            "success": self.success,
+            "detail": self.detail,
+            "stopped": self.stopped,
+            "message": self.message,
+            "calls": self.calls,
+            "measures": self.measures,
+            "variation": self.variation,
+        }
+
+
+def trial_variations(
+    task: Task, trials: int, seed: int, unseen: bool, base: Variation | None = None
+) -> list[Variation]:
+    """The scenes of ``trials`` randomised trials, drawn from ``seed``.
+
+    Each keeps ``base``'s control parameters (default: the task's reference demonstration) with a
+    fresh draw of everything the paper randomises.
+    """
+    side = robot_task(task)
+    base = side.reference() if base is None else base
+    rngs = np.random.default_rng(seed).spawn(trials)
+    return [side.trial_variation(base, rng, unseen) for rng in rngs]
+
+
+def run_trial(
+    source: str,
+    task: Task,
+    variation: Variation,
+    index: int = 0,
+    robot: str = "aloha",
+    video: str | Path | None = None,
+    limits: Any = None,
+) -> TrialResult:
+    """Run a program in one scene, in the sandbox.
+
+    Raises:
+        ProgramRejectedError: the program breaks a rule (nothing is run).
+    """
+    from chain_of_modality.codegen.sandbox import Limits, run_program
+
+    result = run_program(
+        source,
+        FACTORY,
+        {
+            "task": task.name,
+            "variation": variation.to_json(),
+            "robot": robot,
+            "video": str(video) if video else None,
+        },
+        SKILL_NAMES,
+        limits or Limits(),
+    )
+    outcome = result.outcome or {}
+    success = bool(outcome.get("success")) and result.completed
+    detail = outcome.get("detail") or (result.message or "the trial did not finish")
+    return TrialResult(
+        index,
+        variation.to_json(),
+        success,
+        detail,
+        result.stopped,
+        result.message,
+        len(result.calls),
+        dict(outcome.get("measures", {})),
+    )
