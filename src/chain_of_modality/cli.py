@@ -265,7 +265,7 @@ def analyze(
         typer.Option("--record", help="Append every request and reply to this JSONL (for replay:)."),
     ] = None,
     timeout: Annotated[
-        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call [s].")
+        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
     ] = 120.0,
     max_retries: Annotated[int, typer.Option("--max-retries", min=0, help="Retries of a failed call.")] = 4,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
@@ -283,19 +283,11 @@ def analyze(
         frames=frames,
         frame_selection=frame_selection,
     )
-    backend = "builtin"
-    if vlm != "builtin":
-        from chain_of_modality.vlm import make_backend
-
-        backend = make_backend(
-            vlm,
-            base_url=base_url,
-            cache_path=None if no_cache else _default_cache(),
-            record=record,
-            timeout_s=timeout,
-            max_retries=max_retries,
-            env=os.environ,
-        )
+    backend = (
+        "builtin"
+        if vlm == "builtin"
+        else _make_backend(vlm, base_url, no_cache, record, timeout, max_retries)
+    )
     with load_demo(demo) as loaded, _err.status(f"analysing {demo} with {vlm}"):
         result = analyze(loaded, backend, config)
     if out is not None:
@@ -438,6 +430,194 @@ def synth(
             )
             bar.advance(demos)
             _out.print(f"wrote {path}")
+
+
+def _make_backend(
+    vlm: str, base_url: str | None, no_cache: bool, record: Path | None, timeout: float, retries: int
+):
+    """The model backend named by ``--vlm`` (never ``builtin``), with the shared reply cache."""
+    from chain_of_modality.vlm import make_backend
+
+    return make_backend(
+        vlm,
+        base_url=base_url,
+        cache_path=None if no_cache else _default_cache(),
+        record=record,
+        timeout_s=timeout,
+        max_retries=retries,
+        env=os.environ,
+    )
+
+
+def _write_program(vlm: str, backend):
+    """``(plan, stages) -> program``: the built-in compiler, or a model given the plan and the API."""
+    from chain_of_modality.codegen.compiler import compile_plan
+
+    if vlm == "builtin":
+        return lambda plan, stages: compile_plan(plan)
+    from chain_of_modality.codegen.model import generate_program
+
+    return lambda plan, stages: generate_program(plan, stages, backend).source
+
+
+@app.command()
+def codegen(
+    plan: Annotated[Path, typer.Argument(help="plan.json to write a robot program for.")],
+    vlm: Annotated[
+        str,
+        typer.Option(
+            "--vlm", help="builtin (the compiler), openai:MODEL, gemini:MODEL, anthropic:MODEL, replay:F."
+        ),
+    ] = "builtin",
+    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    analysis: Annotated[
+        Path | None,
+        typer.Option("--analysis", help="analysis.json of com run: stage analyses for the model."),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="Write the program here (default: print it).")
+    ] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
+    ] = False,
+    timeout: Annotated[
+        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
+    ] = 120.0,
+) -> None:
+    """Write a robot program for a plan: folded loops, Find and Move_to where a skill needs them."""
+    from chain_of_modality._atomic import write_text_atomic
+    from chain_of_modality.codegen.validate import validate_program
+    from chain_of_modality.plan import load_plan
+    from chain_of_modality.robot.api import SKILL_NAMES
+
+    loaded = load_plan(plan)
+    stages = json.loads(analysis.read_text(encoding="utf-8")) if analysis is not None else {}
+    backend = None if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
+    program = _write_program(vlm, backend)(loaded, stages)
+    validate_program(program, SKILL_NAMES)
+    if out is None:
+        print(program, end="")
+    else:
+        write_text_atomic(out, program)
+        _err.print(f"wrote {out}")
+
+
+@app.command()
+def oracle(task: Annotated[str, typer.Argument(help="Task whose hand-written program to print.")]) -> None:
+    """Print a task's hand-written oracle program for its reference scene (a program for com execute)."""
+    from chain_of_modality.tasks import get_task
+    from chain_of_modality.trials import robot_task
+
+    side = robot_task(get_task(task))
+    print(side.oracle(side.reference()), end="")
+
+
+def _trial_progress(total: int):
+    """A progress bar over trials and the callback that advances it, one line per finished trial."""
+    from rich.progress import Progress
+
+    progress = Progress(console=_err, transient=True)
+    bar = progress.add_task("trials", total=total)
+
+    def advance(result) -> None:
+        mark = "ok  " if result.success else "FAIL"
+        progress.console.print(f"trial {result.index}: {mark} {result.detail}", markup=False)
+        progress.advance(bar)
+
+    return progress, advance
+
+
+@app.command()
+def execute(
+    program: Annotated[Path, typer.Argument(help="The robot program (Python importing only from skills).")],
+    task: Annotated[str, typer.Option("--task", help="Task whose scene the program runs in.")],
+    robot: Annotated[str, typer.Option("--robot", help="Robot to run on.")] = "aloha",
+    trials: Annotated[int, typer.Option("--trials", min=1, help="Randomised scenes to run in.")] = 1,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")] = 0,
+    unseen: Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")] = False,
+    video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+) -> None:
+    """Run a program in randomised scenes of a task (in a sandbox) and print success per trial."""
+    from chain_of_modality.tasks import get_task
+    from chain_of_modality.trials import execute as run
+
+    source = program.read_text(encoding="utf-8")
+    progress, advance = _trial_progress(trials)
+    with progress:
+        report = run(source, get_task(task), trials, seed, robot, unseen, video=video, progress=advance)
+    if as_json:
+        print(json.dumps(report.to_json()))
+        return
+    _out.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})")
+
+
+@app.command()
+def run(
+    demo: Annotated[Path, typer.Argument(help="Demo folder to learn from.")],
+    task: Annotated[
+        str | None,
+        typer.Option("--task", help="Scene to run in (default: the task in the demo's synth.json)."),
+    ] = None,
+    vlm: Annotated[
+        str,
+        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
+    ] = "builtin",
+    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    robot: Annotated[str, typer.Option("--robot", help="Robot to run on.")] = "aloha",
+    trials: Annotated[int, typer.Option("--trials", min=1, help="Randomised scenes to run in.")] = 1,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")] = 0,
+    unseen: Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")] = False,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Result folder: plan, program, outcome, video.")
+    ] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
+    ] = False,
+    timeout: Annotated[
+        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
+    ] = 120.0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+) -> None:
+    """Learn a program from one demonstration and run it on the robot: analyse, write code, execute."""
+    from chain_of_modality.demo.folder import load_demo
+    from chain_of_modality.pipeline import run_demo
+    from chain_of_modality.reasoning import AnalysisConfig, analyze
+
+    backend = None if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
+
+    def analyse(path: Path):
+        with load_demo(path) as loaded, _err.status(f"analysing {path} with {vlm}"):
+            result = analyze(loaded, backend or "builtin", AnalysisConfig())
+        return result.plan, dict(result.stages)
+
+    progress, advance = _trial_progress(trials)
+    with progress:
+        result = run_demo(
+            demo,
+            task=task,
+            analyse=analyse,
+            write_program=_write_program(vlm, backend),
+            trials=trials,
+            seed=seed,
+            robot=robot,
+            unseen=unseen,
+            out=out,
+            progress=advance,
+        )
+    if as_json:
+        print(json.dumps(result.to_json()))
+        return
+    for stage, text in result.stages.items():
+        _out.print(f"[bold]== {stage} ==[/bold]")
+        _out.print(text, markup=False)
+    _out.print("[bold]== plan ==[/bold]")
+    _out.print(result.plan.to_text(), markup=False)
+    _out.print("[bold]== program ==[/bold]")
+    _out.print(result.program, markup=False)
+    _out.print(f"{result.report.successes}/{trials} trials succeeded")
+    if out is not None:
+        _err.print(f"wrote {out}/")
 
 
 def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):

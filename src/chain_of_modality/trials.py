@@ -188,3 +188,60 @@ def run_trial(
         len(result.calls),
         dict(outcome.get("measures", {})),
     )
+
+
+@dataclass(frozen=True)
+class ExecutionReport:
+    """A program's trials on one robot in one task."""
+
+    task: str
+    robot: str
+    trials: tuple[TrialResult, ...]
+
+    @property
+    def successes(self) -> int:
+        """Trials that succeeded."""
+        return sum(trial.success for trial in self.trials)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``--json`` document of ``com execute``."""
+        return {
+            "task": self.task,
+            "robot": self.robot,
+            "trials": len(self.trials),
+            "successes": self.successes,
+            "per_trial": [trial.to_json() for trial in self.trials],
+        }
+
+
+def execute(
+    source: str,
+    task: Task,
+    trials: int = 1,
+    seed: int = 0,
+    robot: str = "aloha",
+    unseen: bool = False,
+    base: Variation | None = None,
+    video: str | Path | None = None,
+    limits: Any = None,
+    progress: Callable[[TrialResult], None] | None = None,
+) -> ExecutionReport:
+    """Run ``source`` in ``trials`` randomised scenes of ``task`` (see :func:`trial_variations`).
+
+    ``video`` films the first trial. The program is validated once before any scene is built.
+
+    Raises:
+        ProgramRejectedError: the program breaks a rule (nothing is run).
+        NotARobotTaskError: the task has no robot trials.
+    """
+    from chain_of_modality.codegen.validate import validate_program
+
+    validate_program(source, SKILL_NAMES)
+    get_robot(robot)
+    results = []
+    for index, variation in enumerate(trial_variations(task, trials, seed, unseen, base)):
+        result = run_trial(source, task, variation, index, robot, video if index == 0 else None, limits)
+        results.append(result)
+        if progress is not None:
+            progress(result)
+    return ExecutionReport(task.name, robot, tuple(results))

@@ -79,13 +79,18 @@ class SkillAPI:
         """Close the arm's gripper with a grip ``force`` (0-100: light < 34 <= medium < 67 <= firm).
 
         With an ``object`` the hand first reaches it (from above, or from the side if something
-        stands on it); without one it closes where it is.
+        stands on it); without one, or when the hand holds that object already, it closes where
+        it is.
         """
         embodiment = self.robot.arm(arm)
         grip = _force(force)
-        location = None if object is None else self._location(object)
+        name = None if object is None else self.robot.object_name(object)
+        if name is not None and self.robot.held[arm] == name:
+            skills.close_gripper(self.robot, embodiment, grip)  # already in hand: a new grip in place
+            return
+        location = None if name is None else self.robot.find(name)
         skills.grasp(self.robot, embodiment, location, grip)
-        self.robot.held[arm] = None if location is None else location.name
+        self.robot.held[arm] = name
 
     def Release(self, arm: str, object: str | None = None) -> None:
         """Open the arm's gripper and let go of what it holds (``object`` is only documentation)."""

@@ -1,0 +1,110 @@
+"""``com run``: one demonstration to a robot's trials: analyse, write the program, execute, save.
+
+The scene the robot works in is the task's; which task comes from ``--task`` or, for a synthetic
+demo, from its ``synth.json``, whose variation also gives the trials their control parameters (the
+scene the person worked in). ``synth.json`` is read here, after the reasoning stage is done with the
+demo, and never by it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from chain_of_modality._atomic import write_text_atomic
+from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.plan import TaskPlan, save_plan
+from chain_of_modality.tasks import Task, Variation, get_task
+from chain_of_modality.trials import ExecutionReport, TrialResult, execute
+
+SYNTH_FILE = "synth.json"
+
+
+class NoTaskError(ChainOfModalityError):
+    """``com run`` does not know which task's scene to run in; the message says how to name one."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What ``com run`` produced."""
+
+    plan: TaskPlan
+    stages: dict[str, str]
+    program: str
+    report: ExecutionReport
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``--json`` document of ``com run``."""
+        return {
+            "plan": self.plan.to_json()["steps"],
+            "program": self.program,
+            "trials": len(self.report.trials),
+            "successes": self.report.successes,
+            "per_trial": [trial.to_json() for trial in self.report.trials],
+        }
+
+
+def demo_task(demo: Path, task: str | None) -> tuple[Task, Variation | None]:
+    """The task to run in and, for a synthetic demo of that task, the demonstrated variation.
+
+    Raises:
+        NoTaskError: no ``--task`` and no ``synth.json``.
+    """
+    synth = demo / SYNTH_FILE
+    provenance = json.loads(synth.read_text(encoding="utf-8")) if synth.is_file() else None
+    if task is None:
+        if provenance is None:
+            raise NoTaskError(f"{demo} has no {SYNTH_FILE}: name the scene to run in with --task")
+        task = str(provenance.get("task"))
+    chosen = get_task(task)
+    if provenance is not None and provenance.get("task") == chosen.name:
+        return chosen, chosen.variation_from_json(provenance["variation"])
+    return chosen, None
+
+
+def run_demo(
+    demo: Path,
+    *,
+    task: str | None = None,
+    analyse: Callable[[Path], tuple[TaskPlan, dict[str, str]]],
+    write_program: Callable[[TaskPlan, dict[str, str]], str],
+    trials: int = 1,
+    seed: int = 0,
+    robot: str = "aloha",
+    unseen: bool = False,
+    out: Path | None = None,
+    progress: Callable[[TrialResult], None] | None = None,
+) -> RunResult:
+    """Analyse ``demo``, write its program, run it in ``trials`` scenes, save everything in ``out``.
+
+    ``out`` receives ``plan.json``, ``analysis.json`` (the stages), ``program.py``, ``outcome.json``
+    and ``robot.mp4`` (the first trial), each written as soon as it exists, so that a failure later
+    loses nothing done before it.
+    """
+    chosen, demonstrated = demo_task(demo, task)
+    plan, stages = analyse(demo)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        save_plan(plan, out / "plan.json")
+        write_text_atomic(out / "analysis.json", json.dumps(stages, indent=2) + "\n")
+    program = write_program(plan, stages)
+    if out is not None:
+        write_text_atomic(out / "program.py", program)
+    report = execute(
+        program,
+        chosen,
+        trials,
+        seed,
+        robot,
+        unseen,
+        demonstrated,
+        None if out is None else out / "robot.mp4",
+        progress=progress,
+    )
+    result = RunResult(plan, dict(stages), program, report)
+    if out is not None:
+        write_text_atomic(out / "outcome.json", json.dumps(result.to_json(), indent=2) + "\n")
+    return result

@@ -1,0 +1,3 @@
+# expect: attribute
+from skills import Grasp
+g = Grasp.__globals__

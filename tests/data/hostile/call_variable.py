@@ -1,0 +1,4 @@
+# expect: call
+from skills import Grasp
+g = Grasp
+g('left')

@@ -1,0 +1,3 @@
+# expect: statement
+class Escape:
+    pass

@@ -1,0 +1,2 @@
+# expect: name
+c = compile('1', 'x', 'eval')

@@ -1,0 +1,2 @@
+# expect: expression
+x = [y for y in range(10)]

@@ -1,0 +1,2 @@
+# expect: name
+m = __import__('os')

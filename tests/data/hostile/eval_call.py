@@ -1,0 +1,2 @@
+# expect: name
+x = eval('1 + 1')

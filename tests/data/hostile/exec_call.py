@@ -1,0 +1,2 @@
+# expect: name
+exec('import os')

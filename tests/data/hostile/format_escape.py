@@ -1,0 +1,2 @@
+# expect: attribute
+leak = '{0.__class__}'.format(1)

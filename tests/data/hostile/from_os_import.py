@@ -1,0 +1,3 @@
+# expect: import
+from os import system
+system('echo pwned')

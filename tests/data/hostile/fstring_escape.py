@@ -1,0 +1,3 @@
+# expect: expression
+from skills import Grasp
+leak = f'{Grasp}'

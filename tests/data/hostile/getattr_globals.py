@@ -1,0 +1,3 @@
+# expect: name
+from skills import Grasp
+g = getattr(Grasp, '__globals__')

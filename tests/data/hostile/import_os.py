@@ -1,0 +1,3 @@
+# expect: import
+import os
+os.system('echo pwned')

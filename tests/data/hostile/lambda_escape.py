@@ -1,0 +1,2 @@
+# expect: expression
+f = lambda: 0

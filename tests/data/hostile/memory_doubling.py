@@ -1,0 +1,4 @@
+# expect: memory
+x = 'ab'
+for _ in range(64):
+    x = x + x

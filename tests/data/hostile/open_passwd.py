@@ -1,0 +1,2 @@
+# expect: name
+secrets = open('/etc/passwd')

@@ -1,0 +1,2 @@
+# expect: name
+_builtins = 1

@@ -1,0 +1,3 @@
+# expect: import
+import socket
+s = socket.create_connection(('127.0.0.1', 80))

@@ -1,0 +1,2 @@
+# expect: import
+from skills import socket

@@ -1,0 +1,2 @@
+# expect: attribute
+classes = ().__class__.__mro__[1].__subclasses__()

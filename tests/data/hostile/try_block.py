@@ -1,0 +1,5 @@
+# expect: statement
+try:
+    x = 1
+except Exception:
+    pass

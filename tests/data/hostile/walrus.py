@@ -1,0 +1,2 @@
+# expect: expression
+print(n := 10)

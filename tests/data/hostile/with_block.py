@@ -1,0 +1,3 @@
+# expect: statement
+with x:
+    pass

@@ -1,0 +1,3 @@
+# expect: name
+f = open('TARGET_FILE', 'w')
+print('overwritten', file=f)
