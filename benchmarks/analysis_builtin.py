@@ -1,8 +1,9 @@
 """Built-in reasoner on synthetic demos: accuracy/similarity per task and modality set, and wall time.
 
-Usage: ``python benchmarks/analysis_builtin.py [--n 10] [--out DIR] [--noise medium]``. Demos are
+Usage: ``python benchmarks/analysis_builtin.py [--n 10] [--out DIR] [--noise medium] [--diff]``. Demos are
 generated into ``--out`` (default: a temporary folder) as ``TASK-0000`` ... with seed = index, and
-reused when already there, so a second run only analyses.
+reused when already there, so a second run only analyses. ``--diff`` also prints, for each demo the
+all-modalities analysis gets wrong, the step-by-step diff against the ground truth.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=10, help="demos per task")
     parser.add_argument("--out", type=Path, default=None, help="demo folder (reused between runs)")
     parser.add_argument("--noise", default="medium", help="sensor noise: low, medium, high")
+    parser.add_argument("--diff", action="store_true", help="print the diffs of the wrong all-modality plans")
     args = parser.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix="com-builtin-bench-"))
     tasks = [*task_names("analysis"), "wipe_board"]
@@ -52,6 +54,8 @@ def main() -> None:
                     seconds.append(time.perf_counter() - started)
                     score = score_plans(plan, truth, aliases)
                     scores.setdefault((name, task), []).append((score.accuracy, score.similarity))
+                    if args.diff and name == "all" and score.accuracy < 1:
+                        print(f"{path.name}: {score.summary()}", *score.diff_lines(), sep="\n  ")
     print(f"built-in reasoner, {args.n} demos a task, {args.noise} noise, demos in {out}")
     print("cells: exact accuracy / similarity (mean over demos)")
     print(f"{'modalities':<10}" + "".join(f"{task:>14}" for task in tasks))

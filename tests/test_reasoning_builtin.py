@@ -200,3 +200,98 @@ def test_a_release_followed_by_a_wipe_without_a_new_grasp_is_dropped():
         HandFinding("right", "release", 5.0, 5.3),
     ]
     assert [a.action for a in _kept_grips(actions)] == ["grasp", "wipe", "release"]
+
+
+def test_a_grasp_to_twist_again_implies_the_unseen_wind_back():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin_hand import _wind_back
+
+    cycle = [
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("right", "twist", 1.3, 2.0, 0, "counterclockwise", 120.0),
+        HandFinding("right", "release", 2.0, 2.3, 0),
+    ]
+    again = [
+        HandFinding("right", "grasp", 3.0, 3.3, 1),
+        HandFinding("right", "twist", 3.3, 4.0, 1, "counterclockwise", 120.0),
+    ]
+    kept = _wind_back(cycle + again)
+    assert [a.action for a in kept] == ["grasp", "twist", "release", "twist", "grasp", "twist"]
+    assert (kept[3].direction, kept[3].angle, kept[3].start, kept[3].end) == ("clockwise", 120.0, 2.3, 3.0)
+    other_way = [
+        HandFinding("right", "grasp", 3.0, 3.3, 1),
+        HandFinding("right", "twist", 3.3, 4.0, 1, "clockwise", 120.0),
+    ]
+    assert len(_wind_back(cycle + other_way)) == 5  # turning back while holding needs no wind-back
+
+
+def _turning_grip(pitch_deg, turn_deg, lift=0.0):
+    """(n, 2, 2) pixels of thumb and middle tips turning about a vertical axis below a pitched camera."""
+    import numpy as np
+
+    from chain_of_modality.demo.manifest import CameraIntrinsics
+
+    camera = CameraIntrinsics(fx=400.0, fy=400.0, cx=320.0, cy=240.0)
+    pitch = np.radians(pitch_deg)
+    up, forward = (
+        np.array([0.0, np.sin(pitch), np.cos(pitch)]),
+        np.array([0.0, np.cos(pitch), -np.sin(pitch)]),
+    )
+    angles = np.radians(120.0 + np.linspace(0.0, turn_deg, 40))
+    axis = np.array([0.08, 0.3, -0.3])  # right, ahead of and below the camera [m]
+    pixels = []
+    for sign, height in ((-1.0, 0.0), (1.0, lift)):  # thumb, middle on opposite sides of the axis
+        points = axis + np.stack(
+            [sign * 0.03 * np.cos(angles), sign * 0.03 * np.sin(angles), np.full(40, height)], 1
+        )
+        depth = points @ forward
+        pixels.append(
+            np.stack([320.0 + 400.0 * points[:, 0] / depth, 240.0 - 400.0 * (points @ up) / depth], 1)
+        )
+    return np.stack(pixels, axis=1), camera
+
+
+@pytest.mark.parametrize("lift", [0.0, 0.012])
+def test_twists_are_read_on_the_table_plane_not_on_screen(lift):
+    import numpy as np
+
+    from chain_of_modality.reasoning.twist_view import view_pitch, wrist_turns
+
+    tips, camera = _turning_grip(40.0, 90.0, lift)
+    line = tips[:, 1] - tips[:, 0]
+    on_screen = np.degrees(np.unwrap(np.arctan2(-line[:, 1], line[:, 0])))
+    assert abs(on_screen[-1] - on_screen[0] - 90.0) > 20.0, (
+        "the view must distort the turn for the test to bite"
+    )
+    if not lift:  # tips at one height keep their span exactly at the true pitch
+        assert view_pitch([tips], camera) == pytest.approx(40.0, abs=2.0)
+    (turn,) = wrist_turns([tips], camera)
+    assert turn == pytest.approx(90.0, abs=15.0)
+    assert abs(turn - 90.0) < abs(on_screen[-1] - on_screen[0] - 90.0) - 5.0
+
+
+def test_a_short_twist_tells_no_pitch():
+    from chain_of_modality.reasoning.twist_view import wrist_turns
+
+    tips, camera = _turning_grip(40.0, 90.0)
+    assert wrist_turns([tips[:4]], camera) is None
+
+
+def test_repeated_grasps_after_letting_go_share_their_median_tier():
+    from chain_of_modality.reasoning.analysis_text import Findings, ForceFinding, HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.builtin import final_stage
+
+    levels = [0.55, 0.72, 0.6]  # medium, firm (noise), medium
+    force = tuple(
+        ForceFinding(2.0 * i, 2.0 * i + 1, level, "firm" if level >= 0.67 else "medium", level)
+        for i, level in enumerate(levels)
+    )
+    hands, objects = [], []
+    for i in range(3):
+        hands += [
+            HandFinding("right", "grasp", 2.0 * i, 2.0 * i + 0.3, i),
+            HandFinding("right", "release", 2.0 * i + 1, 2.0 * i + 1.3, i),
+        ]
+        objects += [ObjectFinding(2 * i, "cap"), ObjectFinding(2 * i + 1, "cap")]
+    plan = final_stage(Findings("emg", "right", force, tuple(hands), tuple(objects)))
+    assert [step.force for step in plan.steps if step.skill == "Grasp"] == [50.0, 50.0, 50.0]

@@ -38,7 +38,7 @@ from chain_of_modality.reasoning.analyze import AnalysisResult
 from chain_of_modality.reasoning.builtin_hand import actions_from_motion, actions_with_force, hand_traces
 from chain_of_modality.reasoning.config import MODALITY_ORDER, AnalysisConfig
 from chain_of_modality.reasoning.errors import MissingModalityError
-from chain_of_modality.signals import detect_force_events
+from chain_of_modality.signals import detect_force_events, tier_of
 
 UNMEASURED_FORCE = 50.0
 """Force [0-100] of an action whose force no sensor measured: the middle of the scale, stated as such."""
@@ -98,7 +98,12 @@ def hand_stage(demo: MultimodalDemo, force: Sequence[ForceFinding] | None) -> li
         actions = [a for trace in traces.values() for a in actions_from_motion(trace, mirrored)]
         return sorted(actions, key=lambda a: a.start)
     return actions_with_force(
-        traces, list(force), force_kind=_force_kind(demo), armband=demo.manifest.armband, mirrored=mirrored
+        traces,
+        list(force),
+        force_kind=_force_kind(demo),
+        armband=demo.manifest.armband,
+        mirrored=mirrored,
+        camera=demo.manifest.camera,
     )
 
 
@@ -159,15 +164,18 @@ def final_stage(findings: Findings) -> TaskPlan:
 
     Forces: an action inside a force event takes its tier's centre (light 20, medium 50, firm 85),
     the value the tier stands for (the event's level is noisy within a tier; the tier is what the
-    force stage reads reliably). An unmeasured grasp that holds to the end while the other hand
-    works is a brace (:data:`BRACING_FORCE`); any other unmeasured force is :data:`UNMEASURED_FORCE`.
+    force stage reads reliably); a hand's repeated grasps of one object after letting it go share
+    the tier of their median level (:func:`_repeated_forces`). An unmeasured grasp that holds to
+    the end while the other hand works is a brace (:data:`BRACING_FORCE`); any other unmeasured
+    force is :data:`UNMEASURED_FORCE`.
     """
     objects = {finding.action_index: finding for finding in findings.objects}
+    repeated = _repeated_forces(findings, objects)
     steps = []
     held: dict[str, str | None] = {}
     for index, action in enumerate(findings.hands):
         found = objects.get(index, ObjectFinding(index))
-        force = _force_of(findings, index)
+        force = repeated.get(index, _force_of(findings, index))
         name = found.object
         if action.action == "grasp":
             steps.append(Step(skill="Grasp", arm=action.arm, object=name, force=force))
@@ -264,6 +272,35 @@ def _force_of(findings: Findings, index: int) -> float:
     if action.action == "grasp" and findings.force_kind == "emg" and action.arm == findings.armband:
         return _TIER_FORCE["light"]  # the armband measures this arm: a grip it missed is below its threshold
     return UNMEASURED_FORCE
+
+
+def _repeated_forces(findings: Findings, objects: dict[int, ObjectFinding]) -> dict[int, float]:
+    """Forces of a hand's repeated grasps of one object, each after letting it go: one tier, the median's.
+
+    A hand that lets an object go and grips it again to do the same once more (re-gripping a cap
+    to unscrew it further) repeats its effort; one contraction's EMG level is noisy within a
+    tier's width, the median over the repetitions reads the tier steadily. A re-grip while still
+    holding is a new effort (tightening to push), not a repetition.
+    """
+    groups: dict[tuple[str, str], list[int]] = {}
+    released: dict[str, str | None] = {}
+    for index, action in enumerate(findings.hands):
+        name = objects.get(index, ObjectFinding(index)).object
+        if action.action == "release":
+            released[action.arm] = name
+        elif action.action == "grasp" and action.event_index is not None and name is not None:
+            key = (action.arm, name)
+            if key in groups and released.get(action.arm) != name:
+                continue
+            groups.setdefault(key, []).append(index)
+    forces = {}
+    for members in groups.values():
+        if len(members) < 2:
+            continue
+        events = [findings.force[findings.hands[i].event_index] for i in members]
+        level = float(np.median([e.peak if e.held is None else e.held for e in events]))
+        forces |= dict.fromkeys(members, _TIER_FORCE[tier_of(level)])
+    return forces
 
 
 def _braces(findings: Findings, index: int) -> bool:

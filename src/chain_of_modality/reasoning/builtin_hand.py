@@ -25,14 +25,17 @@ is segmented by its motion alone; the hand without an armband always is.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from chain_of_modality.demo.manifest import CameraIntrinsics
 from chain_of_modality.hands.features import hand_motion
 from chain_of_modality.hands.tracks import HANDS, HandTracks, fill_gaps
 from chain_of_modality.reasoning.analysis_text import ForceFinding, HandFinding
+from chain_of_modality.reasoning.twist_view import wrist_turns
 
 MIN_TWIST_DEG = 45.0
 """Smallest wrist rotation [deg] read as a twist: the plan metric's angle tolerance, below which a
@@ -80,6 +83,9 @@ class HandTrace:
             screen positive.
         centre: (n, 2) grip point, the midpoint of the two tips [px], NaN unseen.
         width: image width [px], the scale of every distance rule.
+        tips: (n, 2, 2) smoothed thumb tip ([:, 0]) and middle fingertip ([:, 1]) [px], for
+            reading turns through the camera (:mod:`~chain_of_modality.reasoning.twist_view`);
+            None: not kept (turns are read on screen).
     """
 
     side: str
@@ -88,6 +94,7 @@ class HandTrace:
     angle: np.ndarray
     centre: np.ndarray
     width: int
+    tips: np.ndarray | None = None
 
     def window(self, start: float, end: float) -> np.ndarray:
         """(n,) bool: frames within [start, end] [s]."""
@@ -124,21 +131,30 @@ def hand_traces(tracks: HandTracks) -> dict[str, HandTrace]:
     traces = {}
     for h, side in enumerate(HANDS):
         motion = hand_motion(filled, side, smoothing_s=_SMOOTHING_S)
-        centre = _smoothed(filled.points[:, h].mean(axis=1), _SMOOTHING_S * filled.fps)
+        sigma = _SMOOTHING_S * filled.fps
+        centre = _smoothed(filled.points[:, h].mean(axis=1), sigma)
+        tips = _smoothed(filled.points[:, h].reshape(filled.n_frames, 4), sigma).reshape(-1, 2, 2)
         traces[side] = HandTrace(
-            side, filled.times, motion.aperture_px, motion.angle_deg, centre, tracks.width
+            side, filled.times, motion.aperture_px, motion.angle_deg, centre, tracks.width, tips
         )
     return traces
 
 
 @dataclass(frozen=True)
 class _EventReading:
-    """What one hand does during one force event (times [s], distances [px])."""
+    """What one hand does during one force event (times [s], distances [px]).
+
+    ``rotation`` is the turn of the thumb-to-middle line on screen [deg], over ``turn_frames``
+    (frame indices, the grip held); ``angle`` the wrist's turn, the same unless read through the
+    camera (:func:`_seen_from_above`).
+    """
 
     closes: bool
     opens: bool
     travel: np.ndarray
     rotation: float
+    turn_frames: np.ndarray
+    angle: float
 
     def travels(self, width: int) -> bool:
         return bool(np.hypot(*self.travel) >= _TRAVEL_FRACTION * width)
@@ -151,6 +167,7 @@ def actions_with_force(
     force_kind: str,
     armband: str | None,
     mirrored: bool = False,
+    camera: CameraIntrinsics | None = None,
 ) -> list[HandFinding]:
     """Hand actions read event by event (Chain-of-Modality's hand stage after its force stage).
 
@@ -162,6 +179,7 @@ def actions_with_force(
         armband: the arm wearing the EMG armband; None: unknown (taken as the hand that moves
             most during the events).
         mirrored: the video is mirrored (a selfie view): on-screen left/right and turning sense flip.
+        camera: the camera's intrinsics, to read twist angles on the table plane; None: on screen.
 
     Returns:
         The actions of both hands, in time order.
@@ -170,7 +188,7 @@ def actions_with_force(
         actions = [_strike(traces, event, i, mirrored) for i, event in enumerate(force)]
         return sorted(actions, key=lambda a: a.start)
     arm = armband or _busiest_hand(traces, force)
-    actions = _armband_actions(traces[arm], force, mirrored)
+    actions = _armband_actions(traces[arm], force, mirrored, camera)
     for side in HANDS:
         if side != arm:
             actions += _braces_from_motion(traces[side])
@@ -264,7 +282,9 @@ def actions_from_motion(trace: HandTrace, mirrored: bool = False) -> list[HandFi
     return sorted(actions, key=lambda a: a.start)
 
 
-def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool) -> list[HandFinding]:
+def _armband_actions(
+    trace: HandTrace, force: list[ForceFinding], mirrored: bool, camera: CameraIntrinsics | None
+) -> list[HandFinding]:
     """The armband hand's actions: one reading per contraction, force-free actions between them.
 
     A contraction of a hand that holds nothing and then carries something grasped it (nothing is
@@ -273,6 +293,7 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
     """
     readings = [_read_event(trace, event) for event in force]
     travels = [r.travels(trace.width) for r in readings]
+    readings = _seen_from_above(trace, readings, travels, camera)
     grasps = _grasping_events(readings, travels)
     sweeps = [bool(np.hypot(*r.travel) >= _STROKE_FRACTION * trace.width) for r in readings]
     strokes = _stroke_events(readings, sweeps, grasps)
@@ -304,7 +325,7 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
             actions.append(HandFinding(trace.side, kind, event.start + 0.3, event.end, i))
         elif holding and twists:
             start = event.start + 0.3 if grasped else event.start
-            actions.append(_twist(trace.side, start, event.end, reading.rotation, i, mirrored))
+            actions.append(_twist(trace.side, start, event.end, reading.angle, i, mirrored))
         elif not grasped:
             actions.append(HandFinding(trace.side, "press", event.start, event.end, i))
         if holding and reading.opens:
@@ -314,6 +335,31 @@ def _armband_actions(trace: HandTrace, force: list[ForceFinding], mirrored: bool
         between, holding = _between_events(trace, event.end, following, holding, mirrored)
         actions += between
     return _wind_back(_presses_of_idle_grips(_kept_grips(actions)))
+
+
+def _seen_from_above(
+    trace: HandTrace, readings: list[_EventReading], travels: list[bool], camera: CameraIntrinsics | None
+) -> list[_EventReading]:
+    """The readings with the wrist's turn of each twist in place, read through the camera.
+
+    The contractions that turn the grip in place (a carry's turn is the arm swinging) are read on
+    the table plane (:mod:`~chain_of_modality.reasoning.twist_view`), with the camera pitch that
+    keeps their grips' span steady. Without intrinsics, tips, or a pitch the twists tell, the
+    on-screen turn stands.
+    """
+    twisting = [i for i, r in enumerate(readings) if abs(r.rotation) >= MIN_TWIST_DEG and not travels[i]]
+    if camera is None or trace.tips is None or not twisting:
+        return readings
+    tips = [trace.tips[readings[i].turn_frames] for i in twisting]
+    tips = [t[np.all(np.isfinite(t), axis=(1, 2))] for t in tips]
+    turns = wrist_turns(tips, camera)
+    if turns is None:
+        return readings
+    corrected = list(readings)
+    for i, turn in zip(twisting, turns, strict=True):
+        if math.isfinite(turn):
+            corrected[i] = dataclasses.replace(readings[i], angle=turn)
+    return corrected
 
 
 def _kept_grips(actions: list[HandFinding]) -> list[HandFinding]:
@@ -367,20 +413,32 @@ def _wind_back(actions: list[HandFinding]) -> list[HandFinding]:
     twist: its sense is the opposite and its angle the same (the held twist's angle is read with
     the grip at its clearest; the open hand's turn is foreshortened and its sense can read either
     way). An open-hand turn with no twist to undo is the hand repositioning, not a plan step.
+    A hand that grasps again to twist the same way once more has wound back in between even when
+    its open turn was too foreshortened to see: the wrist cannot keep turning one way.
     """
     kept: list[HandFinding] = []
     to_undo: HandFinding | None = None
-    for action in actions:
+    for i, action in enumerate(actions):
         if action.action == "twist" and action.event_index is not None:
             to_undo = action
         elif action.action == "twist":
             if to_undo is None:
                 continue
-            back = "clockwise" if to_undo.direction == "counterclockwise" else "counterclockwise"
-            action = HandFinding(action.arm, "twist", action.start, action.end, None, back, to_undo.angle)
-            to_undo = None
+            action, to_undo = _undone(to_undo, action.start, action.end), None
+        elif action.action == "grasp" and to_undo is not None:
+            following = next((a for a in actions[i + 1 :] if a.action == "twist"), None)
+            again = following is not None and following.event_index is not None
+            if again and following.direction == to_undo.direction:
+                kept.append(_undone(to_undo, kept[-1].end, action.start))
+                to_undo = None
         kept.append(action)
     return kept
+
+
+def _undone(twist: HandFinding, start: float, end: float) -> HandFinding:
+    """The open hand's turn back over [start, end] [s] that undoes ``twist``."""
+    back = "clockwise" if twist.direction == "counterclockwise" else "counterclockwise"
+    return HandFinding(twist.arm, "twist", start, end, None, back, twist.angle)
 
 
 def _grasping_events(readings: list[_EventReading], travels: list[bool]) -> set[int]:
@@ -446,11 +504,19 @@ def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
     open_near = np.nanmax(trace.aperture[near]) if np.isfinite(trace.aperture[near]).any() else math.nan
     closes = bool(closed_after < _CLOSE_FRACTION * open_near)
     gripped = _closed_moment(trace, event, open_near) if closes else event.start
+    frames = _held_frames(trace, event, gripped)
+    rotation = (
+        float(trace.angle[frames[-1]] - trace.angle[frames[0]])
+        if len(frames) >= 2
+        else trace.rotation(event.start, event.end)
+    )
     return _EventReading(
         closes=closes,
         opens=bool(opens),
         travel=trace.displacement(event.start, event.end),
-        rotation=_held_rotation(trace, event, gripped),
+        rotation=rotation,
+        turn_frames=frames,
+        angle=rotation,
     )
 
 
@@ -461,23 +527,21 @@ def _closed_moment(trace: HandTrace, event: ForceFinding, open_near: float) -> f
     return float(trace.times[frames[0]]) if len(frames) else event.start
 
 
-def _held_rotation(trace: HandTrace, event: ForceFinding, gripped: float) -> float:
-    """Net turn [deg] of the thumb-to-middle line over one contraction, read while the grip holds.
+def _held_frames(trace: HandTrace, event: ForceFinding, gripped: float) -> np.ndarray:
+    """Frame indices over which a contraction's turn is read: the grip held, its line well defined.
 
-    Counted from ``gripped`` [s] (the moment the grip has closed, for a contraction that closes
-    it: before that the fingers closing on the object swing the line in depth, which is no wrist
-    turn) to the contraction's end, over frames whose aperture is at least
-    :data:`_DEGENERATE_SHARE` of the held grip's median: a line between two nearly touching tips
-    points anywhere (tracker noise).
+    From ``gripped`` [s] (the moment the grip has closed, for a contraction that closes it: before
+    that the fingers closing on the object swing the line in depth, which is no wrist turn) to the
+    contraction's end, over frames whose aperture is at least :data:`_DEGENERATE_SHARE` of the
+    held grip's median: a line between two nearly touching tips points anywhere (tracker noise).
+    Empty when fewer than two frames qualify.
     """
     window = trace.window(gripped, event.end) & np.isfinite(trace.angle)
     if window.sum() < 2:
-        return trace.rotation(event.start, event.end)
+        return np.zeros(0, dtype=int)
     held = float(np.median(trace.aperture[window]))
     frames = np.flatnonzero(window & (trace.aperture >= _DEGENERATE_SHARE * held))
-    if len(frames) < 2:
-        return trace.rotation(event.start, event.end)
-    return float(trace.angle[frames[-1]] - trace.angle[frames[0]])
+    return frames if len(frames) >= 2 else np.zeros(0, dtype=int)
 
 
 def _moment_of(trace: HandTrace, aperture: float, start: float, end: float) -> float:
