@@ -512,6 +512,13 @@ def oracle(task: Annotated[str, typer.Argument(help="Task whose hand-written pro
     print(side.oracle(side.reference()), end="")
 
 
+def _find_model(spec: str | None, base_url: str | None):
+    """``--find-vlm``'s model as the sandbox's child rebuilds it, with the shared reply cache."""
+    from chain_of_modality.trials import FindModel
+
+    return None if spec is None else FindModel(spec, base_url, str(_default_cache()))
+
+
 def _trial_progress(total: int):
     """A progress bar over trials and the callback that advances it, one line per finished trial."""
     from rich.progress import Progress
@@ -536,6 +543,13 @@ def execute(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")] = 0,
     unseen: Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")] = False,
     video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
+    find_vlm: Annotated[
+        str | None,
+        typer.Option(
+            "--find-vlm", help="A model gives Find its boxes (openai:M, ...); default: the segmentation."
+        ),
+    ] = None,
+    base_url: Annotated[str | None, typer.Option("--base-url", help="Server of --find-vlm's model.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
 ) -> None:
     """Run a program in randomised scenes of a task (in a sandbox) and print success per trial."""
@@ -545,7 +559,17 @@ def execute(
     source = program.read_text(encoding="utf-8")
     progress, advance = _trial_progress(trials)
     with progress:
-        report = run(source, get_task(task), trials, seed, robot, unseen, video=video, progress=advance)
+        report = run(
+            source,
+            get_task(task),
+            trials,
+            seed,
+            robot,
+            unseen,
+            video=video,
+            progress=advance,
+            find_model=_find_model(find_vlm, base_url),
+        )
     if as_json:
         print(json.dumps(report.to_json()))
         return
@@ -570,6 +594,12 @@ def run(
     unseen: Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")] = False,
     out: Annotated[
         Path | None, typer.Option("--out", help="Result folder: plan, program, outcome, video.")
+    ] = None,
+    find_vlm: Annotated[
+        str | None,
+        typer.Option(
+            "--find-vlm", help="A model gives Find its boxes (openai:M, ...); default: the segmentation."
+        ),
     ] = None,
     no_cache: Annotated[
         bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
@@ -604,6 +634,7 @@ def run(
             unseen=unseen,
             out=out,
             progress=advance,
+            find_model=_find_model(find_vlm, base_url),
         )
     if as_json:
         print(json.dumps(result.to_json()))

@@ -18,7 +18,7 @@ from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import TaskPlan, save_plan
 from chain_of_modality.tasks import Task, Variation, get_task
-from chain_of_modality.trials import ExecutionReport, TrialResult, execute
+from chain_of_modality.trials import ExecutionReport, FindModel, TrialResult, execute
 
 SYNTH_FILE = "synth.json"
 
@@ -77,6 +77,7 @@ def run_demo(
     unseen: bool = False,
     out: Path | None = None,
     progress: Callable[[TrialResult], None] | None = None,
+    find_model: FindModel | None = None,
 ) -> RunResult:
     """Analyse ``demo``, write its program, run it in ``trials`` scenes, save everything in ``out``.
 
@@ -103,6 +104,7 @@ def run_demo(
         demonstrated,
         None if out is None else out / "robot.mp4",
         progress=progress,
+        find_model=find_model,
     )
     result = RunResult(plan, dict(stages), program, report)
     if out is not None:

@@ -7,6 +7,8 @@ scenes. Nothing here knows a task or a robot by name: both come from their regis
 
 from __future__ import annotations
 
+import dataclasses
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +18,7 @@ import numpy as np
 
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.robot.api import SKILL_NAMES, SkillAPI
+from chain_of_modality.robot.perception import BoxSource
 from chain_of_modality.robot.robots import get_robot
 from chain_of_modality.robot.sim import Simulation
 from chain_of_modality.robot.video import TrialVideo
@@ -47,8 +50,13 @@ def robot_task(task: Task):
     return task.robot
 
 
-def build_robot(task: Task, variation: Variation, robot: str = "aloha") -> Robot:
-    """The task's scene for ``variation`` with the robot in it, arms at home."""
+def build_robot(
+    task: Task, variation: Variation, robot: str = "aloha", box_source: BoxSource | None = None
+) -> Robot:
+    """The task's scene for ``variation`` with the robot in it, arms at home.
+
+    ``box_source`` gives ``Find`` its boxes (None: the simulator's segmentation).
+    """
     model = get_robot(robot)
     spec = table_spec()
     task.add_objects(spec, variation)
@@ -56,7 +64,8 @@ def build_robot(task: Task, variation: Variation, robot: str = "aloha") -> Robot
     spec.visual.map.znear = _ZNEAR
     sim = Simulation.from_spec(spec)
     sim.reset_home(model.arms.values())
-    return Robot(sim, model.arms, {name: task.aliases.get(name, ()) for name in task.objects}, bodies)
+    objects = {name: task.aliases.get(name, ()) for name in task.objects}
+    return Robot(sim, model.arms, objects, bodies, box_source)
 
 
 @dataclass
@@ -93,14 +102,36 @@ class Trial:
         return outcome
 
 
+@dataclass(frozen=True)
+class FindModel:
+    """A model that gives ``Find`` its boxes (``--find-vlm``), as the child process rebuilds it."""
+
+    spec: str
+    base_url: str | None = None
+    cache_path: str | None = None
+
+    def box_source(self) -> BoxSource:
+        """The backend, keys from the environment, wrapped as a ``BoxSource``."""
+        from chain_of_modality.robot.find_vlm import ModelBoxes
+        from chain_of_modality.vlm import make_backend
+
+        backend = make_backend(self.spec, base_url=self.base_url, cache_path=self.cache_path, env=os.environ)
+        return ModelBoxes(backend)
+
+
 def make_trial(
-    task: str, variation: Mapping[str, Any], robot: str = "aloha", video: str | None = None
+    task: str,
+    variation: Mapping[str, Any],
+    robot: str = "aloha",
+    video: str | None = None,
+    find_model: Mapping[str, Any] | None = None,
 ) -> Trial:
     """Build one trial (the sandbox factory): scene, robot, judge, optional video recorder."""
     chosen = get_task(task)
     side = robot_task(chosen)
     scene = chosen.variation_from_json(variation)
-    built = build_robot(chosen, scene, robot)
+    boxes = FindModel(**find_model).box_source() if find_model else None
+    built = build_robot(chosen, scene, robot, boxes)
     judge = side.judge(scene, built.sim)
     recorder = TrialVideo(built.sim) if video else None
     return Trial(built, judge, recorder, video)
@@ -118,6 +149,8 @@ class TrialResult:
     message: str | None = None
     calls: int = 0
     measures: dict[str, Any] = field(default_factory=dict)
+    sim_seconds: float | None = None
+    real_time_factor: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         """Plain JSON types."""
@@ -129,6 +162,8 @@ class TrialResult:
             "message": self.message,
             "calls": self.calls,
             "measures": self.measures,
+            "sim_seconds": self.sim_seconds,
+            "real_time_factor": self.real_time_factor,
             "variation": self.variation,
         }
 
@@ -155,6 +190,7 @@ def run_trial(
     robot: str = "aloha",
     video: str | Path | None = None,
     limits: Any = None,
+    find_model: FindModel | None = None,
 ) -> TrialResult:
     """Run a program in one scene, in the sandbox.
 
@@ -171,6 +207,7 @@ def run_trial(
             "variation": variation.to_json(),
             "robot": robot,
             "video": str(video) if video else None,
+            "find_model": None if find_model is None else dataclasses.asdict(find_model),
         },
         SKILL_NAMES,
         limits or Limits(),
@@ -187,6 +224,8 @@ def run_trial(
         result.message,
         len(result.calls),
         dict(outcome.get("measures", {})),
+        outcome.get("sim_seconds"),
+        outcome.get("real_time_factor"),
     )
 
 
@@ -225,6 +264,7 @@ def execute(
     video: str | Path | None = None,
     limits: Any = None,
     progress: Callable[[TrialResult], None] | None = None,
+    find_model: FindModel | None = None,
 ) -> ExecutionReport:
     """Run ``source`` in ``trials`` randomised scenes of ``task`` (see :func:`trial_variations`).
 
@@ -240,7 +280,8 @@ def execute(
     get_robot(robot)
     results = []
     for index, variation in enumerate(trial_variations(task, trials, seed, unseen, base)):
-        result = run_trial(source, task, variation, index, robot, video if index == 0 else None, limits)
+        film = video if index == 0 else None
+        result = run_trial(source, task, variation, index, robot, film, limits, find_model)
         results.append(result)
         if progress is not None:
             progress(result)
