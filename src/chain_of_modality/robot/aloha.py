@@ -16,6 +16,9 @@ Changes made to gym-aloha's model, all in ``aloha_spec``:
   than with a force that depends on how far the fingers are from their target;
 - the arm links are gravity-compensated (``gravcomp``), as the real arm's servos hold the arm up;
   without it the low-gain wrist joints sag by centimetres;
+- the two fingers are coupled (an equality: right = -left), as the real gripper's one servo drives
+  both through a rack: with independent fingers the first to touch an object pushes it over to the
+  other, and a grasp ends lopsided;
 - the joints' dry friction (gym-aloha: 30-60 N m, and 30 N on each finger) is cut to a servo's
   gearbox friction, and the joints get viscous damping and stiffer wrist gains: with gym-aloha's
   values a position target within 0.06 rad of the waist (4 cm at the hand) or 1.5 rad of the
@@ -179,6 +182,14 @@ def aloha_spec() -> mujoco.MjSpec:
             actuator = actuators[f"{prefix}/{joint_name}"]
             actuator.gainprm[0] = kp
             actuator.biasprm[1] = -kp
+        left_finger, right_finger = (f"{prefix}/{finger}" for finger in _FINGER_JOINTS)
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT,
+            name1=right_finger,
+            name2=left_finger,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT,
+            data=[0, -1, 0, 0, 0] + [0] * 6,
+        )
         for finger in _FINGER_JOINTS:
             joint = spec.joint(f"{prefix}/{finger}")
             joint.frictionloss = _FINGER_FRICTION
