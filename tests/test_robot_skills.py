@@ -144,3 +144,15 @@ def test_find_reports_an_object_hidden_from_the_camera(bottle_scene, monkeypatch
     finally:
         model.geom_group[cap_geoms] = groups
         model.geom_rgba[cap_geoms, 3] = saved
+
+
+def test_find_remembers_an_object_its_own_hand_hides(bottle_scene):
+    robot, variation = bottle_scene
+    api = SkillAPI(robot)
+    api.Grasp("left", "cap", force=60)
+    api.Release("left")
+    view = robot.perception.camera.view(robot.sim.data)
+    cap_pixels = np.isin(view.geoms, robot.perception._object_geoms["cap"]).sum()
+    cap = api.Find("cap")  # the open hand above the cap hides most of it from the top camera
+    assert np.hypot(cap[0] - variation.x, cap[1] - variation.y) < 0.01
+    assert cap_pixels < 0.3 * robot.perception._last_seen["cap"][2]

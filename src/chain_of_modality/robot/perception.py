@@ -5,7 +5,8 @@ any other ``BoxSource``, such as a vision-language model asked for a box, plugs 
 pixels inside the box lifted to 3-D with the camera's pinhole intrinsics and averaged. Pixels of
 the robot itself are dropped (a robot filters its own body out of its point cloud), and for a
 box from a model the pixels at table height too, since such a box also holds the table around the
-object.
+object. When the robot's own hand hides an object it saw before (the open hand over a cap it just
+let go of), ``Find`` answers where it last saw it, as a person would.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ CAMERA = "top"
 _SIZE = (640, 480)  # [px] width, height
 _TABLE_CLEARANCE = 0.005  # [m] points this close to the table top belong to the table
 _COVER_HEIGHT = 0.005  # [m] a surface this much above an object's top, inside its box, covers it
+_HIDDEN_SHARE = 0.3  # an object showing less than this share of its last seen pixels is hidden
 
 
 class Location(tuple):
@@ -160,6 +162,7 @@ class Perception:
             [g for g in range(model.ngeom) if model.body(model.geom_bodyid[g]).name in robot_bodies],
             dtype=int,
         )
+        self._last_seen: dict[str, tuple[Location, Box, int]] = {}
 
     def close(self) -> None:
         """Free the OpenGL context."""
@@ -173,6 +176,9 @@ class Perception:
         """
         view = self.camera.view(data)
         own = np.isin(view.geoms, self._object_geoms[name])
+        remembered = self._hidden_by_robot(name, view, int(own.sum()))
+        if remembered is not None:
+            return remembered
         if self.box_source is None:
             box = _bounding_box(own)
             keep = own  # the segmentation says which pixels of the box are the object
@@ -200,7 +206,19 @@ class Perception:
         scene = inside & ~np.isin(view.geoms, self._robot_geoms) & (view.depth > 0)
         rows, columns = np.nonzero(scene)
         highest = self.camera.lift(data, rows, columns, view.depth[rows, columns])[:, 2].max()
-        return Location(points, name, covered=bool(highest > points[:, 2].max() + _COVER_HEIGHT))
+        location = Location(points, name, covered=bool(highest > points[:, 2].max() + _COVER_HEIGHT))
+        self._last_seen[name] = (location, box, int(own.sum()))
+        return location
+
+    def _hidden_by_robot(self, name: str, view: CameraView, visible: int) -> Location | None:
+        """The last sighting of ``name`` if the robot now hides most of it, else None."""
+        if name not in self._last_seen:
+            return None
+        location, (c0, r0, c1, r1), seen = self._last_seen[name]
+        if visible >= _HIDDEN_SHARE * seen:
+            return None
+        region = view.geoms[max(r0, 0) : r1 + 1, max(c0, 0) : c1 + 1]
+        return location if np.isin(region, self._robot_geoms).any() else None
 
 
 def _bounding_box(mask: np.ndarray) -> Box | None:

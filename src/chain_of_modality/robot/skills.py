@@ -93,8 +93,9 @@ def grasp(robot: Robot, arm: Embodiment, location: Location | None, force: float
 
 
 def _approach_top(robot: Robot, arm: Embodiment, location: Location) -> None:
-    """From above, fingers closing across the object's narrow side."""
-    point = np.array([location[0], location[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
+    """From above, fingers closing across the object's narrow side, centred on its seen extent."""
+    middle = _middle(location)
+    point = np.array([middle[0], middle[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
     if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
         return
     across = np.arctan2(location.axis[1], location.axis[0]) + np.pi / 2  # close across the long axis
@@ -109,7 +110,8 @@ def _approach_top(robot: Robot, arm: Embodiment, location: Location) -> None:
 
 def _approach_side(robot: Robot, arm: Embodiment, location: Location) -> None:
     """From the arm's side, horizontally, at ``_SIDE_GRIP_HEIGHT`` of the object's height."""
-    point = np.array([location[0], location[1], location.high[2] * _SIDE_GRIP_HEIGHT])
+    middle = _middle(location)
+    point = np.array([middle[0], middle[1], location.high[2] * _SIDE_GRIP_HEIGHT])
     if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
         return
     model = robot.sim.model
@@ -121,6 +123,16 @@ def _approach_side(robot: Robot, arm: Embodiment, location: Location) -> None:
     open_gripper(robot, arm)
     move_to_pose(robot, arm, start, orientation)
     move_linear(robot, arm, point, orientation)
+
+
+def _middle(location: Location) -> np.ndarray:
+    """The middle of the seen extent, the axis of an upright object.
+
+    The camera sees an object's top and the sides facing away from it, whose points lie within
+    the footprint but all on one side: their mean is off the axis by millimetres, enough for a
+    twisted cap to rub round in the fingers.
+    """
+    return (location.low + location.high) / 2
 
 
 def lift(robot: Robot, arm: Embodiment, height: float = LIFT_HEIGHT) -> None:

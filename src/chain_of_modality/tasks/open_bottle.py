@@ -97,22 +97,26 @@ class BottleType:
 
 
 BOTTLE_TYPES: tuple[BottleType, ...] = (
-    BottleType("water", "round", 0.034, 0.15, 0.035, 0.014, 0.018, 0.0165, 0.014,
+    BottleType("water", "round", 0.029, 0.15, 0.035, 0.014, 0.018, 0.0165, 0.014,
                (0.62, 0.8, 0.92, 1), (0.1, 0.35, 0.75, 1), (0.1, 0.3, 0.85, 1), 0.55),
-    BottleType("soda", "round", 0.036, 0.17, 0.05, 0.0135, 0.02, 0.016, 0.013,
+    BottleType("soda", "round", 0.03, 0.17, 0.05, 0.0135, 0.02, 0.016, 0.013,
                (0.25, 0.6, 0.3, 1), (0.85, 0.1, 0.1, 1), (0.85, 0.12, 0.1, 1), 0.6),
-    BottleType("juice", "square", 0.035, 0.16, 0.03, 0.018, 0.012, 0.02, 0.016,
+    BottleType("juice", "square", 0.026, 0.16, 0.03, 0.018, 0.012, 0.02, 0.016,
                (1.0, 0.6, 0.15, 1), (0.95, 0.95, 0.9, 1), (0.96, 0.96, 0.96, 1), 0.8),
-    BottleType("sports", "waisted", 0.037, 0.16, 0.04, 0.016, 0.015, 0.019, 0.022,
+    BottleType("sports", "waisted", 0.031, 0.16, 0.04, 0.016, 0.015, 0.019, 0.022,
                (0.95, 0.85, 0.2, 1), (0.1, 0.1, 0.1, 1), (0.12, 0.12, 0.12, 1), 0.65),
-    BottleType("milk", "round", 0.046, 0.14, 0.045, 0.02, 0.015, 0.023, 0.016,
+    BottleType("milk", "round", 0.031, 0.14, 0.045, 0.02, 0.015, 0.023, 0.016,
                (0.95, 0.95, 0.93, 1), (0.2, 0.5, 0.9, 1), (0.2, 0.7, 0.3, 1), 0.9),
-    BottleType("jar", "jar", 0.042, 0.1, 0.0, 0.039, 0.008, 0.041, 0.018,
+    BottleType("jar", "jar", 0.03, 0.1, 0.0, 0.027, 0.008, 0.029, 0.018,
                (0.6, 0.38, 0.2, 1), (0.95, 0.9, 0.7, 1), (0.85, 0.75, 0.3, 1), 0.5),
     BottleType("wine", "round", 0.031, 0.17, 0.06, 0.012, 0.06, 0.0135, 0.02,
                (0.1, 0.3, 0.15, 1), (0.95, 0.92, 0.85, 1), (0.8, 0.65, 0.2, 1), 0.9),
 )  # fmt: skip
-"""The seven bottles: type 0 is seen in the demonstrations, 1-6 are unseen."""
+"""The seven bottles: type 0 is seen in the demonstrations, 1-6 are unseen.
+
+Every body and cap is at most 62 mm across, so that the ViperX gripper (70 mm open) can hold the
+bottle from the side and the cap from above.
+"""
 
 _CAP_RIDGES = 12
 # A cap's own rotational inertia (~1e-6 kg m^2) is so small against the thread's coupling to its
