@@ -651,6 +651,117 @@ def run(
         _err.print(f"wrote {out}/")
 
 
+@app.command()
+def report(
+    run_dir: Annotated[Path, typer.Argument(help="A com run --out folder.")],
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="Where to write (default: RUN_DIR/report.html).")
+    ] = None,
+) -> None:
+    """Write one self-contained HTML page of a run: demo, analyses, plan vs truth, program, robot."""
+    from chain_of_modality.report import write_run_report
+
+    with _err.status(f"writing the report of {run_dir}"):
+        path = write_run_report(run_dir, out)
+    _out.print(f"wrote {path}")
+
+
+bench = typer.Typer(
+    help="The paper's experiments: resumable benchmark runs that print its tables.", no_args_is_help=True
+)
+app.add_typer(bench, name="bench")
+
+
+@bench.command("analysis")
+def bench_analysis(
+    tasks: Annotated[
+        str, typer.Option("--tasks", help="all, or task names such as open_bottle,play_drum.")
+    ] = "all",
+    strategies: Annotated[
+        str, typer.Option("--strategies", help="Strategies compared over all modalities (comma-separated).")
+    ] = "com,merged,merged-sep,sep-merged,sep-sep",
+    modalities: Annotated[
+        str, typer.Option("--modalities", help="Modality sets of the CoM ablation (comma-separated).")
+    ] = "all,image,no-image,no-force,no-hand",
+    n: Annotated[int, typer.Option("--n", min=1, help="Demos a task.")] = 10,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Analyses a demo and method.")] = 3,
+    vlm: Annotated[
+        str,
+        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
+    ] = "builtin",
+    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Seed of each task's first demo; demo i uses seed + i.")
+    ] = 0,
+    noise: Annotated[Noise, typer.Option("--noise", help="Sensor noise of the demos.")] = Noise.medium,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes running units.")] = 1,
+    executor: Annotated[str, typer.Option("--executor", help="local (processes) or ray.")] = "local",
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Run folder; rerun with it to resume (default: bench-runs/analysis-VLM)."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as one JSON object, last.")] = False,
+) -> None:
+    """Table I: plan accuracy/similarity of each strategy and modality set on N synthetic demos a task."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from chain_of_modality.bench.analysis import (
+        AnalysisBench,
+        caption,
+        default_tasks,
+        run_analysis_bench,
+        table_sections,
+    )
+    from chain_of_modality.bench.executor import make_executor
+    from chain_of_modality.bench.tables import terminal_tables
+
+    def names(text: str) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
+
+    spec = AnalysisBench(
+        tasks=default_tasks() if tasks.strip() == "all" else names(tasks),
+        strategies=names(strategies),
+        modality_sets=names(modalities),
+        n=n,
+        repeats=repeats,
+        vlm=vlm,
+        base_url=base_url,
+        seed=seed,
+        noise=noise.value,
+        cache_path=None if vlm == "builtin" else str(_default_cache()),
+    )
+    if spec.builtin:
+        _err.print(
+            "builtin: one deterministic reasoner whatever the strategy, so the strategy axis and the "
+            "repeats collapse: running the modality rows once each"
+        )
+    run_dir = out or Path("bench-runs") / f"analysis-{vlm.replace(':', '-').replace('/', '-')}"
+    pool = make_executor(executor, workers)
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    try:
+        with Progress(*columns, console=_err, transient=True) as bar:
+            units = bar.add_task(f"units of {run_dir}", total=None)
+            rows = run_analysis_bench(
+                spec,
+                run_dir,
+                pool,
+                progress=lambda done, total: bar.update(units, completed=done, total=total),
+            )
+    except KeyboardInterrupt:
+        _err.print(
+            f"interrupted: finished units are kept in {run_dir}/results.jsonl; "
+            "rerun the same command to resume"
+        )
+        raise typer.Exit(130) from None
+    console = _err if as_json else _out
+    console.print(caption(spec), markup=False)
+    for table in terminal_tables(table_sections(spec, rows)):
+        console.print(table)
+    _err.print(f"wrote {run_dir}/results.json, table.md and plots/")
+    if as_json:
+        print(json.dumps({"rows": [row.to_json() for row in rows]}))
+
+
 def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):
     """Read one raw recording and compute its force signal on a clock of ``fps`` frames a second."""
     if kind == "emg":

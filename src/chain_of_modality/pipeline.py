@@ -36,9 +36,14 @@ class RunResult:
     program: str
     report: ExecutionReport
 
+    demo: str = ""
+    task: str = ""
+
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` document of ``com run``."""
         return {
+            "demo": self.demo,
+            "task": self.task,
             "plan": self.plan.to_json()["steps"],
             "program": self.program,
             "trials": len(self.report.trials),
@@ -106,7 +111,7 @@ def run_demo(
         progress=progress,
         find_model=find_model,
     )
-    result = RunResult(plan, dict(stages), program, report)
+    result = RunResult(plan, dict(stages), program, report, str(demo.resolve()), chosen.name)
     if out is not None:
         write_text_atomic(out / "outcome.json", json.dumps(result.to_json(), indent=2) + "\n")
     return result

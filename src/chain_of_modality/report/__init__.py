@@ -1,0 +1,5 @@
+"""Self-contained HTML reports of a ``com run`` result folder (and of benchmark runs)."""
+
+from chain_of_modality.report.run import RUN_FILES, write_run_report
+
+__all__ = ["RUN_FILES", "write_run_report"]
