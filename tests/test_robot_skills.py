@@ -138,6 +138,7 @@ def test_find_reports_an_object_hidden_from_the_camera(bottle_scene, monkeypatch
     saved = model.geom_rgba[cap_geoms, 3].copy()
     groups = model.geom_group[cap_geoms].copy()
     model.geom_group[cap_geoms] = 5  # not drawn: as if hidden
+    monkeypatch.setattr(robot.perception, "_last_seen", {})  # never seen before
     try:
         with pytest.raises(ObjectNotVisibleError, match="the 'top' camera does not see 'cap'"):
             SkillAPI(robot).Find("cap")

@@ -28,6 +28,8 @@ from chain_of_modality.tasks.scene import table_spec
 
 _ZNEAR = 0.005  # near clipping plane, a share of the scene's extent (~7 m): 3 cm, so cameras see the table
 
+_SHADOW_SIZE = 1024  # [px] gym-aloha's 4096 shadow map makes a video frame 3x slower to render
+
 FACTORY = f"{__name__}:make_trial"
 """Import path of the sandbox factory of robot trials."""
 
@@ -62,6 +64,7 @@ def build_robot(
     task.add_objects(spec, variation)
     bodies = model.attach(spec)
     spec.visual.map.znear = _ZNEAR
+    spec.visual.quality.shadowsize = _SHADOW_SIZE
     sim = Simulation.from_spec(spec)
     sim.reset_home(model.arms.values())
     objects = {name: task.aliases.get(name, ()) for name in task.objects}

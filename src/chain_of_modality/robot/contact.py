@@ -1,18 +1,179 @@
-"""``Press`` and ``Hit`` (placeholder until the pressing and striking controllers land)."""
+"""``Press`` and ``Hit``: force-controlled contacts from above with the closed hand.
+
+``Press`` closes the hand above the object, comes down along a straight line until the contact
+force reaches the Newtons of the asked force, holds, and rises. ``Hit`` strikes down from above at
+a speed set by the force and rebounds. The force 0-100 maps linearly to Newtons (``press_newtons``)
+or to a strike speed (``strike_speed``), so that light, medium and firm requests differ in the
+physics, not only in the program.
+"""
 
 from __future__ import annotations
 
+import numpy as np
+
 from chain_of_modality.robot.aloha import Embodiment
 from chain_of_modality.robot.errors import RobotError
+from chain_of_modality.robot.motion import forward, move_joints, move_linear, move_to_pose, top_down
 from chain_of_modality.robot.perception import Location
+from chain_of_modality.robot.skills import close_gripper
 from chain_of_modality.robot.world import Robot
+
+PRESS_NEWTONS = (1.0, 14.0)
+"""[N] contact force of a ``Press`` at force 0 and at force 100."""
+
+STRIKE_SPEED = (0.1, 0.6)
+"""[m/s] speed of the hand's line down in a ``Hit`` at force 0 and at force 100."""
+
+_TIP_BELOW_SITE = 0.023  # [m] the closed fingertips below the end-effector site
+_CLOSE_FORCE = 50.0  # the grip (0-100) that keeps the hand closed while it presses or strikes
+_PRESS_HOVER = 0.05  # [m] the fingertips above the object's top before and after a press
+_PRESS_NEAR = 0.005  # [m] the fast approach stops this far above the top
+_PRESS_REACH = 0.03  # [m] how far below the seen top a press may go before it gives up
+# The arm lags its targets in proportion to its speed, and the lag turns into force after the line
+# stops: the last stretch is slow, so the held force stays within a few percent of the asked one.
+_PRESS_SPEEDS = ((0.6, 0.008), (1.0, 0.002))  # (share of the asked force, descent speed [m/s])
+_PRESS_HOLD = 0.4  # [s]
+_STRIKE_HEIGHT = 0.07  # [m] the fingertips above the top where a strike starts
+_STRIKE_DEPTH = 0.04  # [m] the strike's line ends this far below the top
+_STRIKE_SIDE = 0.5  # share of the object's half width, towards the arm, where a strike lands
+_CATCH_UP = 0.3  # [s] a strike's hand may take to reach its line's end
+_REBOUND_SPEED = 0.4  # [m/s]
+_TOUCH = 0.5  # [N] contact force that counts as touching
+
+
+class NothingToPressError(RobotError):
+    """A press or strike came down through the whole line without touching anything."""
+
+
+def press_newtons(force: float) -> float:
+    """The contact force [N] of a ``Press`` with ``force`` (0-100)."""
+    low, high = PRESS_NEWTONS
+    return low + (high - low) * force / 100
+
+
+def strike_speed(force: float) -> float:
+    """The speed [m/s] of a ``Hit`` with ``force`` (0-100)."""
+    low, high = STRIKE_SPEED
+    return low + (high - low) * force / 100
 
 
 def press(robot: Robot, arm: Embodiment, location: Location, force: float) -> None:
-    """Press down on the object at ``location`` with ``force`` (0-100)."""
-    raise RobotError("Press is not implemented on this robot yet")
+    """Press down on the object at ``location`` until the contact reaches ``press_newtons(force)``.
+
+    Raises:
+        RobotError: the hand holds something (it presses with the closed, empty hand).
+        NothingToPressError: the hand went ``_PRESS_REACH`` below the seen top without a contact.
+    """
+    _check_empty(robot, arm, "Press")
+    newtons = press_newtons(force)
+    orientation, above = _above(robot, arm, location, _PRESS_HOVER)
+    touching = _touch_meter(robot, arm)
+    move_linear(robot, arm, above - [0, 0, _PRESS_HOVER - _PRESS_NEAR], orientation)
+    bottom = above - [0, 0, _PRESS_HOVER + _PRESS_REACH]
+    for share, speed in _PRESS_SPEEDS:
+        goal = share * newtons
+        if not move_linear(robot, arm, bottom, orientation, speed, until=lambda g=goal: touching() >= g):
+            raise NothingToPressError(
+                f"Press found nothing under the hand within {_PRESS_REACH * 100:g} cm of "
+                f"{location.name!r}'s top; press an object on the table"
+            )
+    robot.sim.run_for(_PRESS_HOLD)
+    move_linear(robot, arm, above, orientation)
+    _retreat(robot, arm)
 
 
 def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None:
-    """Strike the object at ``location`` once with ``force`` (0-100)."""
-    raise RobotError("Hit is not implemented on this robot yet")
+    """Strike the object at ``location`` once from above at ``strike_speed(force)``, and rebound.
+
+    Raises:
+        RobotError: the hand holds something.
+        NothingToPressError: the strike went through its whole line without touching anything.
+    """
+    _check_empty(robot, arm, "Hit")
+    # A hand strikes its own side of a wide object such as a drum skin, as a drummer's hands do.
+    back = -forward(robot, arm)
+    half_width = float(np.dot(location.high - location.low, np.abs(back))) / 2
+    orientation, above = _above(robot, arm, location, _STRIKE_HEIGHT, back * half_width * _STRIKE_SIDE)
+    bottom = above - [0, 0, _STRIKE_HEIGHT + _STRIKE_DEPTH]
+    reflex = _Reflex(robot, arm, _touch_meter(robot, arm))
+    robot.sim.observers.append(reflex)
+    try:
+        struck = move_linear(robot, arm, bottom, orientation, strike_speed(force), until=reflex.touched)
+        if not struck and not _settles_onto(robot, reflex.touched):
+            raise NothingToPressError(
+                f"Hit touched nothing within {_STRIKE_DEPTH * 100:g} cm below {location.name!r}'s top; "
+                "strike an object on the table"
+            )
+    finally:
+        robot.sim.observers.remove(reflex)
+    move_linear(robot, arm, above, orientation, _REBOUND_SPEED)
+    _retreat(robot, arm)
+
+
+def _check_empty(robot: Robot, arm: Embodiment, skill: str) -> None:
+    held = robot.held.get(arm.name)
+    if held is not None:
+        raise RobotError(
+            f"{skill} uses the closed, empty hand, but the {arm.name} hand holds {held!r}: Release it first"
+        )
+
+
+def _above(
+    robot: Robot, arm: Embodiment, location: Location, height: float, shift: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Close the hand and bring it, pointing down, ``height`` above the object's top.
+
+    ``shift`` [m] moves the point off the object's centre. Returns (orientation, site position).
+    """
+    orientation = top_down(robot, arm)
+    above = np.array([location[0], location[1], location.high[2] + _TIP_BELOW_SITE + height])
+    if shift is not None:
+        above += shift
+    close_gripper(robot, arm, _CLOSE_FORCE)
+    move_to_pose(robot, arm, above, orientation)
+    return orientation, above
+
+
+class _Reflex:
+    """Stops the arm at the very physics step its hand touches something.
+
+    A line checks its stop test only every control period (20 ms), in which a strike would go on
+    pushing by a varying amount.
+    Called after every physics step while it is one of the simulation's observers.
+    """
+
+    def __init__(self, robot: Robot, arm: Embodiment, touching) -> None:
+        self._robot = robot
+        self._arm = arm
+        self._touching = touching
+        self._touched = False
+
+    def __call__(self, sim) -> None:
+        if not self._touched and self._touching() >= _TOUCH:
+            self._touched = True
+            sim.set_targets(dict(zip(self._arm.actuators, sim.joint_pos(self._arm.joints), strict=True)))
+
+    def touched(self) -> bool:
+        """Whether the hand has touched something."""
+        return self._touched
+
+
+def _settles_onto(robot: Robot, touched) -> bool:
+    """Whether the hand, lagging behind its line's end, touches something as it catches up."""
+    for _ in range(round(_CATCH_UP / robot.sim.control_dt)):
+        robot.sim.step_control()
+        if touched():
+            return True
+    return False
+
+
+def _retreat(robot: Robot, arm: Embodiment) -> None:
+    """Back to the rest pose: a hand left above the object hides it from the next ``Find``."""
+    move_joints(robot, arm, arm.home)
+
+
+def _touch_meter(robot: Robot, arm: Embodiment):
+    """A reading of the normal force [N] between the arm's gripper and everything else."""
+    gripper = robot.sim.gripper_bodies(arm)
+    rest = frozenset(range(robot.sim.model.nbody)) - gripper
+    return lambda: robot.sim.contact_force(gripper, rest)

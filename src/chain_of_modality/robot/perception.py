@@ -78,9 +78,9 @@ class Location(tuple):
 
 @dataclass(frozen=True)
 class CameraView:
-    """One rendered view: colour, metric depth and each pixel's geom id (-1: none)."""
+    """One rendered view: colour (None when not rendered), metric depth, each pixel's geom id (-1: none)."""
 
-    rgb: np.ndarray
+    rgb: np.ndarray | None
     depth: np.ndarray
     geoms: np.ndarray
 
@@ -106,23 +106,37 @@ class Camera:
             self._renderer.close()
             self._renderer = None
 
-    def view(self, data: mujoco.MjData) -> CameraView:
-        """Render the camera's colour, depth and segmentation images of the current state."""
+    def view(self, data: mujoco.MjData, colour: bool = True) -> CameraView:
+        """Render the camera's depth and segmentation (and colour) images of the current state.
+
+        Depth and segmentation are rendered without shadows and reflections, which only cost time
+        (the shadow maps are most of a frame's rendering time); ``colour=False`` skips the colour
+        image, which only a model's box needs.
+        """
         if self._renderer is None:
             self._renderer = offscreen_renderer(self.model, self.width, self.height)
         renderer = self._renderer
-        renderer.update_scene(data, camera=self.name)
-        rgb = renderer.render().copy()
+        rgb = None
+        if colour:
+            renderer.update_scene(data, camera=self.name)
+            rgb = renderer.render().copy()
         renderer.enable_depth_rendering()
-        renderer.update_scene(data, camera=self.name)
+        self._update_plain(data)
         depth = renderer.render().copy()
         renderer.disable_depth_rendering()
         renderer.enable_segmentation_rendering()
-        renderer.update_scene(data, camera=self.name)
+        self._update_plain(data)
         segmentation = renderer.render()
         renderer.disable_segmentation_rendering()
         geoms = np.where(segmentation[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, segmentation[..., 0], -1)
         return CameraView(rgb, depth, geoms)
+
+    def _update_plain(self, data: mujoco.MjData) -> None:
+        self._renderer.update_scene(data, camera=self.name)
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
 
     def lift(
         self, data: mujoco.MjData, rows: np.ndarray, columns: np.ndarray, depth: np.ndarray
@@ -174,7 +188,7 @@ class Perception:
         Raises:
             ObjectNotVisibleError: no pixel of it is seen.
         """
-        view = self.camera.view(data)
+        view = self.camera.view(data, colour=self.box_source is not None)
         own = np.isin(view.geoms, self._object_geoms[name])
         remembered = self._hidden_by_robot(name, view, int(own.sum()))
         if remembered is not None:

@@ -24,7 +24,7 @@ class TrialVideo:
     """
 
     def __init__(
-        self, sim: Simulation, fps: float = 15.0, size: tuple[int, int] = (480, 360), camera: str = CAMERA
+        self, sim: Simulation, fps: float = 10.0, size: tuple[int, int] = (480, 360), camera: str = CAMERA
     ):
         self.sim = sim
         self.fps = fps
@@ -44,5 +44,11 @@ class TrialVideo:
         """Write the frames as H.264 video; returns the number of frames (0 writes nothing)."""
         from chain_of_modality.demo.video import write_video
 
-        self._renderer.close()
+        self.close()
         return write_video(path, self.frames, self.fps) if self.frames else 0
+
+    def close(self) -> None:
+        """Stop filming and free the OpenGL context."""
+        if self._observe in self.sim.control_observers:
+            self.sim.control_observers.remove(self._observe)
+        self._renderer.close()

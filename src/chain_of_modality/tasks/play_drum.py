@@ -50,6 +50,9 @@ _SHELL_COLOURS = ((0.62, 0.12, 0.1, 1), (0.15, 0.25, 0.55, 1), (0.55, 0.36, 0.2,
 _SKIN_RGBA = (0.93, 0.88, 0.76, 1.0)
 _RIM_RGBA = (0.7, 0.7, 0.72, 1.0)
 _SKIN_STIFFNESS = 3000.0  # [N/m] of the skin's slide
+# Contacts are soft in proportion to the moving mass: a bare 50 g skin would let a hand sink into it
+# rather than give. The slide's reflected inertia (a drum skin's air and tension) makes it give.
+_SKIN_ARMATURE = 0.3  # [kg]
 _SKIN_TRAVEL = 0.01  # [m] the skin's give
 _SKIN_HALF_THICKNESS = 0.008  # [m]: the skin's top is 3 mm above the drum's nominal height
 _MAX_DEPTH = 0.008  # [m] dip of the skin under a full-force strike
@@ -174,6 +177,8 @@ def add_objects(spec: mujoco.MjSpec, variation: PlayDrumVariation) -> None:
         mass=0.05,
     )
     skin.add_site(name="drum_skin_centre", pos=[0, 0, 0.002], size=[0.005, 0, 0])
+    # The skin's underside is level with the rim's top: only the spring may hold it, or it could not give.
+    spec.add_exclude(bodyname1="drum", bodyname2="drum_skin")
     scene.add_distractors(spec, variation.distractors)
 
 

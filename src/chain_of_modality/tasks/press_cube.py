@@ -32,11 +32,23 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
+from chain_of_modality.plan.metrics import force_tier
+from chain_of_modality.robot.contact import PRESS_NEWTONS
 from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
 from chain_of_modality.synth.demonstrator import mirror
 from chain_of_modality.synth.performance import EFFORT_TIERS, Performance
 from chain_of_modality.tasks import scene
-from chain_of_modality.tasks.base import Override, Task, Variation, choose_int, choose_str, task_name
+from chain_of_modality.tasks.base import (
+    Outcome,
+    Override,
+    RobotTask,
+    Task,
+    Variation,
+    VariationError,
+    choose_int,
+    choose_str,
+    task_name,
+)
 from chain_of_modality.tasks.scene import Distractor
 
 CUBE_COLOURS = {
@@ -55,7 +67,10 @@ CUBE_SIZE = 0.05
 
 _PRESS_TRAVEL = 0.012  # [m] a cube's give
 _MAX_DEPTH = 0.008  # [m] the dip under a full-force press
-_STIFFNESS = 800.0  # [N/m]
+_STIFFNESS = 1500.0  # [N/m]: a 14 N press, the firmest, sinks a cube by 9 mm of its 12 mm give
+# Contacts are soft in proportion to the moving mass: on a bare 30 g cube the fingertips sink into
+# it by millimetres, as far as the spring gives. The slide's reflected inertia makes the contact firm.
+_ARMATURE = 0.5  # [kg]
 _FOOTPRINT = 0.05  # [m] placement radius of a cube
 _HOVER = 0.05  # [m] fingertips above the cube between presses
 
@@ -135,6 +150,7 @@ def add_objects(spec: mujoco.MjSpec, variation: PressCubeVariation) -> None:
             range=[-_PRESS_TRAVEL, 0],
             stiffness=_STIFFNESS,
             damping=8.0,
+            armature=_ARMATURE,
         )
         cube.add_geom(
             name=name,
@@ -144,6 +160,8 @@ def add_objects(spec: mujoco.MjSpec, variation: PressCubeVariation) -> None:
             mass=0.03,
         )
         cube.add_site(name=f"{name}_top", pos=[0, 0, half], size=[0.005, 0, 0])
+        # The cube rests on its base's top: only the spring may hold it up, or it could not sink.
+        spec.add_exclude(bodyname1=f"{name}_base", bodyname2=name)
     scene.add_distractors(spec, variation.distractors)
 
 
@@ -190,10 +208,117 @@ def perform(variation: PressCubeVariation, rng: np.random.Generator) -> Performa
     return script.finish(plan)
 
 
+_REFERENCE_SEED = 11
+_REACH_X = {"left": (-0.17, 0.02), "right": (-0.02, 0.17)}  # [m] cube centres an arm presses pointing down
+_TRIAL_Y = (0.42, 0.64)  # [m]
+_LAYOUT_TRIES = 20
+_PRESSED = 0.001  # [m] a cube this far down is being pressed
+_RELEASED = 0.0005  # [m] ...and the press is over when it is back within this
+
+
+def reference() -> PressCubeVariation:
+    """Three cubes, light, medium and firm, each pressed by the hand on its side."""
+    rng = np.random.default_rng(_REFERENCE_SEED)
+    return trial_variation(sample_variation(rng, cubes=3, arm="nearest"), rng, False)
+
+
+def trial_variation(
+    variation: PressCubeVariation, rng: np.random.Generator, unseen: bool
+) -> PressCubeVariation:
+    """The same cubes, order, forces and hands; each cube placed anew where its arm reaches."""
+    del unseen  # the cubes have no unseen kinds
+    for _ in range(_LAYOUT_TRIES):
+        positions = _place_by_arm(rng, variation.arms)
+        if positions is not None:
+            break
+    else:
+        raise VariationError(f"cannot place cubes for the arms {variation.arms} apart within their reach")
+    return PressCubeVariation(
+        cubes=variation.cubes, forces=variation.forces, arms=variation.arms, positions=tuple(positions)
+    )
+
+
+def _place_by_arm(rng: np.random.Generator, arms) -> list[tuple[float, float]] | None:
+    """One cube after the other, each where its arm reaches; None if a cube finds no room."""
+    taken = list(scene.ROBOT_BASE_DISCS)
+    positions = []
+    for arm in arms:
+        try:
+            ((x, y),) = scene.sample_positions(rng, [_FOOTPRINT], (_REACH_X[arm], _TRIAL_Y), taken, gap=0.04)
+        except VariationError:
+            return None
+        taken.append((x, y, _FOOTPRINT))
+        positions.append((round(x, 4), round(y, 4)))
+    return positions
+
+
+class PressJudge:
+    """Records each press of a cube from its slide every physics step: which cube, peak force, time."""
+
+    def __init__(self, variation: PressCubeVariation, sim) -> None:
+        self._variation = variation
+        self._sim = sim
+        names = [f"{colour}_cube" for colour in variation.cubes]
+        self._joints = [sim.model.joint(f"{name}_press").qposadr[0] for name in names]
+        every = frozenset(range(sim.model.nbody))
+        self._cubes = [(name, sim.subtree([name]), every - sim.subtree([name])) for name in names]
+        self._open: dict[int, dict] = {}
+        self.presses: list[dict] = []
+        sim.observers.append(self)
+
+    def __call__(self, sim) -> None:
+        """Watch every cube's slide after one physics step."""
+        for index, adr in enumerate(self._joints):
+            depth = -float(sim.data.qpos[adr])
+            press = self._open.get(index)
+            if press is None and depth > _PRESSED:
+                name = self._cubes[index][0]
+                press = self._open[index] = {
+                    "cube": name,
+                    "time": round(sim.time, 3),
+                    "newtons": 0.0,
+                    "depth_mm": 0.0,
+                }
+                self.presses.append(press)
+            if press is None:
+                continue
+            _, cube, rest = self._cubes[index]
+            press["newtons"] = max(press["newtons"], round(sim.contact_force(cube, rest), 2))
+            press["depth_mm"] = max(press["depth_mm"], round(depth * 1000, 2))
+            if depth < _RELEASED:
+                del self._open[index]
+
+    def outcome(self) -> Outcome:
+        """Success: the variation's cubes pressed in order, each in its force's tier, nothing else."""
+        low, high = PRESS_NEWTONS
+        pressed = [(p["cube"], force_tier(100 * (p["newtons"] - low) / (high - low))) for p in self.presses]
+        wanted = [
+            (f"{c}_cube", force_tier(f))
+            for c, f in zip(self._variation.cubes, self._variation.forces, strict=True)
+        ]
+        shown = ", ".join(f"{cube} {tier}" for cube, tier in pressed) or "nothing"
+        needed = ", ".join(f"{cube} {tier}" for cube, tier in wanted)
+        return Outcome(
+            pressed == wanted,
+            f"pressed {shown}; needed {needed}",
+            {"presses": self.presses, "pressed": [c for c, _ in pressed], "tiers": [t for _, t in pressed]},
+        )
+
+
+def oracle(variation: PressCubeVariation) -> str:
+    """One Press per cube, in order, by its hand, with its force."""
+    lines = ["from skills import Press"]
+    lines += [
+        f"Press({arm!r}, '{colour}_cube', {force:g})"
+        for colour, force, arm in zip(variation.cubes, variation.forces, variation.arms, strict=True)
+    ]
+    return "\n".join(lines) + "\n"
+
+
 TASK = Task(
     name=task_name(__name__),
     summary="press 2-4 coloured cubes in order, each with its own force (light, medium or firm)",
-    tags=frozenset({"analysis"}),
+    tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
     objects=tuple(f"{colour}_cube" for colour in CUBE_COLOURS),
     aliases={f"{c}_cube": (f"{c}_block", f"{c}_box", f"cube_{c}", f"{c}") for c in CUBE_COLOURS},
@@ -206,4 +331,5 @@ TASK = Task(
     add_objects=add_objects,
     ground_truth_plan=ground_truth_plan,
     perform=perform,
+    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=PressJudge, oracle=oracle),
 )
