@@ -99,13 +99,13 @@ class Simulation:
                     observe(self)
         else:
             self._advance(n)
+        self._check()
 
     def _advance(self, n: int) -> None:
         started = time.perf_counter()
         mujoco.mj_step(self.model, self.data, nstep=n)
         self._wall += time.perf_counter() - started
         self._simulated += n * self.model.opt.timestep
-        self._check()
 
     def step_control(self) -> None:
         """Advance one control period (``control_dt``)."""

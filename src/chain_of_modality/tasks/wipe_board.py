@@ -11,7 +11,10 @@ Objects:
     ``eraser_free``), ``marker`` (the pen, free joint ``marker_free``).
 
 Success:
-    All ink is gone (a wipe removes ink only with at least a medium force).
+    All ink is gone (a wipe removes ink only with at least a medium force). On the robot, an ink
+    mark vanishes when the eraser's felt lies over it pressing on the board with at least the
+    ink's threshold: dry ink (a drawing the person wiped firmly) needs a firm press, fresh ink a
+    medium one; a trial succeeds with ``WIPED_SHARE`` of the marks gone.
 
 Demonstration:
     A light grasp of the eraser; each stroke a contraction of its own, heard as friction; the
@@ -22,13 +25,16 @@ Control parameters:
 
 Version history:
     v1: first version.
+    v2: the robot side (trial scenes, ink judge, oracle); a taller eraser with grippy sides and a
+        soft felt, so that a robot's fingers hold it clear of the board.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import mujoco
 import numpy as np
@@ -40,8 +46,20 @@ from chain_of_modality.synth.demonstrator import mirror
 from chain_of_modality.synth.kinematics import minimum_jerk
 from chain_of_modality.synth.performance import Performance
 from chain_of_modality.tasks import scene
-from chain_of_modality.tasks.base import Override, Task, Variation, VariationError, choose_str, task_name
+from chain_of_modality.tasks.base import (
+    Outcome,
+    Override,
+    RobotTask,
+    Task,
+    Variation,
+    VariationError,
+    choose_str,
+    task_name,
+)
 from chain_of_modality.tasks.scene import Distractor
+
+if TYPE_CHECKING:
+    from chain_of_modality.robot.sim import Simulation
 
 MARKERS = {"red": (0.85, 0.08, 0.08, 1.0), "blue": (0.08, 0.2, 0.8, 1.0)}
 """Marker colour name -> ink RGBA."""
@@ -52,11 +70,24 @@ SHAPES = ("circle", "square", "triangle", "zigzag", "wave", "star", "cross")
 BOARD_HALF = (0.2, 0.14, 0.006)
 """Half extents of the whiteboard [m]."""
 
-ERASER_HALF = (0.055, 0.025, 0.015)
-"""Half extents of the eraser [m]; it wipes a lane as wide as it (2 x 0.025 m)."""
+ERASER_HALF = (0.055, 0.025, 0.025)
+"""Half extents of the eraser [m]; it wipes a lane as wide as it (2 x 0.025 m). It is tall enough
+for a robot's fingers to hold it above its felt, clear of the board."""
 
 MIN_WIPE_FORCE = 34.0
 """A stroke lighter than this (the light tier) leaves the ink on the board."""
+
+DRY_INK_NEWTONS = 7.5
+"""[N] the eraser's felt must press on dry ink (a drawing the person wiped firmly) to wipe it."""
+
+FRESH_INK_NEWTONS = 4.0
+"""[N] the felt must press on fresh ink (a drawing the person wiped with a medium force)."""
+
+WIPED_SHARE = 0.9
+"""A robot trial succeeds when at least this share of the ink marks is wiped off."""
+
+FIRM_FORCE = 67.0
+"""The firm tier starts here (0-100)."""
 
 _BOARD_TOP = 2 * BOARD_HALF[2]
 _INK_HALF_WIDTH = 0.0022  # [m] half the marker's line width
@@ -64,6 +95,9 @@ _INK_THICKNESS = 0.0003  # [m] half height of an ink stroke
 _MAX_INK_SEGMENTS = 110
 _LANE_WIDTH = 0.04  # [m] lanes overlap: the eraser is 0.05 m wide
 _STROKE_OVERSHOOT = 0.03  # [m] past the drawing at both ends of a stroke
+_FELT_FRICTION = 0.3  # felt on a whiteboard's lacquer
+_FELT_TIME_CONSTANT = 0.04  # [s] contact softness of the felt: it gives by millimetres under a press
+_GRIP_FRICTION = 2.0  # the eraser's rubber-coated sides
 _FRAME_RGBA = [0.75, 0.76, 0.78, 1.0]
 
 
@@ -173,6 +207,11 @@ def ink_segments(variation: WipeBoardVariation) -> list[tuple[float, float, floa
     return segments
 
 
+def lane_count(variation: WipeBoardVariation) -> int:
+    """How many eraser-wide lanes the drawing spans: the strokes of one pass."""
+    return len(_lanes(_ink_points(variation.shape, variation.size, variation.rotation, variation.centre)))
+
+
 def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
     """Add the board with the drawing, the eraser and the pen (and the distractors)."""
     box = mujoco.mjtGeom.mjGEOM_BOX
@@ -226,6 +265,9 @@ def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
         pos=[0, 0, 0.004 - ERASER_HALF[2]],
         rgba=[0.2, 0.2, 0.22, 1],
         mass=0.01,
+        friction=[_FELT_FRICTION, 0.005, 0.0001],
+        solref=[_FELT_TIME_CONSTANT, 1.0],
+        solmix=100.0,
     )
     eraser.add_geom(
         name="eraser_back",
@@ -234,6 +276,7 @@ def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
         pos=[0, 0, 0.004],
         rgba=[0.15, 0.35, 0.7, 1],
         mass=0.04,
+        friction=[_GRIP_FRICTION, 0.005, 0.0001],
     )
 
     mx, my = variation.marker_xy
@@ -412,6 +455,171 @@ _UNIT_SHAPES = {
 }
 
 
+# The robot side: trial scenes within the wiping arm's reach, the ink judge, the oracle.
+
+_REFERENCE_SEED = 5
+_REFERENCE_LANES = 3
+_REACH_X = (-0.03, 0.17)  # [m] of the drawing, for the right arm (mirrored for the left): hand pointing down
+_REACH_Y = 0.68  # [m] the drawing's far side at most
+_JUDGE_EVERY = 5  # physics steps between looks at the felt's press (10 ms: 1 mm of stroke)
+_PRESS_TIME = 0.1  # [s] ink gives way to a sustained press, not to the knock of a touch-down
+
+
+def reference() -> WipeBoardVariation:
+    """A red circle three lanes deep, wiped firmly by the right arm in one stroke a lane."""
+    rng = np.random.default_rng(_REFERENCE_SEED)
+    control = dataclasses.replace(
+        sample_variation(rng, marker="red", arm="right"),
+        grasp_force=25.0,
+        wipe_forces=(85.0,) * _REFERENCE_LANES,
+        passes=1,
+    )
+    placed = trial_variation(control, rng, False)
+    return dataclasses.replace(
+        placed, marker="red", shape="circle", size=0.11, rotation=0.0, centre=(0.09, placed.board_xy[1])
+    )
+
+
+def trial_variation(
+    variation: WipeBoardVariation, rng: np.random.Generator, unseen: bool
+) -> WipeBoardVariation:
+    """A new drawing (shape, colour, place) as many lanes deep, the board and eraser moved.
+
+    The strokes' forces, count and directions, the grip and the arm are kept; the drawing is
+    redrawn until it needs the same number of lanes. ``unseen`` changes nothing: every drawing is
+    of the same kind.
+    """
+    lanes = len(variation.wipe_forces) // variation.passes
+    s = mirror(variation.arm)
+    board = (round(s * float(rng.uniform(0.03, 0.05)), 4), round(float(rng.uniform(0.57, 0.6)), 4))
+    for _ in range(500):
+        shape = SHAPES[int(rng.integers(len(SHAPES)))]
+        size = round(float(rng.uniform(0.07, 0.13)), 4)
+        rotation = round(float(rng.uniform(-0.5, 0.5)), 4)
+        lines = _ink_points(shape, size, rotation, (0.0, 0.0))
+        if len(_lanes(lines)) == lanes:
+            break
+    else:
+        raise VariationError(f"no drawing of the shapes {', '.join(SHAPES)} is {lanes} lanes deep")
+    points = np.concatenate(lines)
+    reach = sorted(s * x for x in _REACH_X)
+    y_low, y_high = board[1] - BOARD_HALF[1] + 0.05, min(board[1] + BOARD_HALF[1] - 0.05, _REACH_Y)
+    centre = (
+        round(float(rng.uniform(reach[0] - points[:, 0].min(), reach[1] - points[:, 0].max())), 4),
+        round(float(rng.uniform(y_low - points[:, 1].min(), y_high - points[:, 1].max())), 4),
+    )
+    eraser = (
+        round(s * float(rng.uniform(0.13, 0.2)), 4),
+        round(float(rng.uniform(0.36, board[1] - BOARD_HALF[1] - ERASER_HALF[1] - 0.015)), 4),
+    )
+    pen = (
+        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
+        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
+    )
+    footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *scene.ROBOT_BASE_DISCS]
+    return dataclasses.replace(
+        variation,
+        marker=choose_str("marker", None, tuple(MARKERS), rng),  # type: ignore[arg-type]
+        shape=shape,
+        size=size,
+        rotation=rotation,
+        centre=centre,
+        board_xy=board,
+        eraser_xy=eraser,
+        marker_xy=pen,
+        distractors=scene.sample_distractors(rng, footprint),
+    )
+
+
+def ink_newtons(variation: WipeBoardVariation) -> float:
+    """[N] the felt must press on this drawing's ink: dry if the person wiped it firmly."""
+    return DRY_INK_NEWTONS if min(variation.wipe_forces) >= FIRM_FORCE else FRESH_INK_NEWTONS
+
+
+class InkJudge:
+    """Wipes ink marks off under the pressed felt as the trial runs; success is the share wiped.
+
+    A mark goes when the felt lies over it while its press on the board, smoothed over
+    ``_PRESS_TIME``, is at least the ink's threshold (``ink_newtons``).
+    """
+
+    def __init__(self, variation: WipeBoardVariation, sim: Simulation) -> None:
+        model = sim.model
+        self.sim = sim
+        self.threshold = ink_newtons(variation)
+        self.felt = model.geom("eraser_felt").id
+        self.surface = model.geom("board_surface").id
+        self.ink = np.array([model.geom(f"ink_{k:03d}").id for k in range(len(ink_segments(variation)))])
+        self.centres = np.array([[x, y] for x, y, _, _ in ink_segments(variation)])
+        self.wiped = np.zeros(len(self.ink), dtype=bool)
+        self.press = 0.0  # [N] the felt's press on the board, smoothed over ``_PRESS_TIME``
+        self.peak = 0.0
+        self._steps = 0
+        self._wrench = np.zeros(6)
+        sim.observers.append(self._observe)
+
+    def _observe(self, sim: Simulation) -> None:
+        self._steps += 1
+        if self._steps % _JUDGE_EVERY:
+            return
+        data, pair = sim.data, {self.felt, self.surface}
+        press = 0.0
+        for i in range(data.ncon):
+            if {int(data.contact.geom1[i]), int(data.contact.geom2[i])} == pair:
+                mujoco.mj_contactForce(sim.model, data, i, self._wrench)
+                press += abs(self._wrench[0])
+        self.press += (press - self.press) * _JUDGE_EVERY * sim.model.opt.timestep / _PRESS_TIME
+        self.peak = max(self.peak, self.press)
+        if self.press < self.threshold:
+            return
+        felt = data.geom(self.felt)
+        axes = felt.xmat.reshape(3, 3)[:2, :2]
+        local = np.abs((self.centres - felt.xpos[:2]) @ axes)
+        under = (local[:, 0] <= ERASER_HALF[0]) & (local[:, 1] <= ERASER_HALF[1]) & ~self.wiped
+        if under.any():
+            self.wiped |= under
+            sim.model.geom_rgba[self.ink[under], 3] = 0.0
+
+    def outcome(self) -> Outcome:
+        """Success when ``WIPED_SHARE`` of the ink marks are gone."""
+        share = float(self.wiped.mean())
+        left = self.centres[~self.wiped]
+        measures = {
+            "wiped_share": round(share, 3),
+            "ink_marks": len(self.wiped),
+            "ink_newtons": self.threshold,
+            "peak_press_newtons": round(self.peak, 2),
+            "ink_left_y": [round(float(left[:, 1].min()), 3), round(float(left[:, 1].max()), 3)]
+            if len(left)
+            else None,
+        }
+        success = share >= WIPED_SHARE
+        detail = (
+            f"{share:.0%} of the ink wiped off (needed {WIPED_SHARE:.0%}); the felt pressed at most "
+            f"{self.peak:.1f} N, the ink needs {self.threshold:.1f} N"
+        )
+        return Outcome(success, detail, measures)
+
+
+def oracle(variation: WipeBoardVariation) -> str:
+    """Grasp the eraser lightly, wipe right and left lane by lane with the demonstration's force, let go."""
+    arm, force = variation.arm, round(float(np.mean(variation.wipe_forces)))
+    strokes = len(variation.wipe_forces)
+    right, left = f"Wipe('{arm}', 'board', {force}, 'right')", f"Wipe('{arm}', 'board', {force}, 'left')"
+    lines = [
+        "from skills import Grasp, Release, Wipe",
+        f"Grasp('{arm}', 'eraser', {round(variation.grasp_force)})",
+    ]
+    if strokes // 2 > 1:
+        lines += [f"for _ in range({strokes // 2}):", f"    {right}", f"    {left}"]
+    else:
+        lines += [right, left][: 2 * (strokes // 2)]
+    if strokes % 2:
+        lines.append(right)
+    lines.append(f"Release('{arm}')")
+    return "\n".join(lines) + "\n"
+
+
 TASK = Task(
     name=task_name(__name__),
     summary="wipe a red or blue marker drawing off a whiteboard with an eraser, pressing hard enough",
@@ -434,4 +642,5 @@ TASK = Task(
     add_objects=add_objects,
     ground_truth_plan=ground_truth_plan,
     perform=perform,
+    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=InkJudge, oracle=oracle),
 )
