@@ -736,10 +736,12 @@ def bench_analysis(
             "repeats collapse: running the modality rows once each"
         )
     run_dir = out or Path("bench-runs") / f"analysis-{vlm.replace(':', '-').replace('/', '-')}"
-    pool = make_executor(executor, workers)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     try:
-        with Progress(*columns, console=_err, transient=True) as bar:
+        with (
+            make_executor(executor, workers) as pool,
+            Progress(*columns, console=_err, transient=True) as bar,
+        ):
             units = bar.add_task(f"units of {run_dir}", total=None)
             rows = run_analysis_bench(
                 spec,
@@ -752,7 +754,8 @@ def bench_analysis(
             f"interrupted: finished units are kept in {run_dir}/results.jsonl; "
             "rerun the same command to resume"
         )
-        raise typer.Exit(130) from None
+        # Not typer.Exit: main() runs click non-standalone, which returns an Exit's code instead of exiting.
+        raise SystemExit(130) from None
     console = _err if as_json else _out
     console.print(caption(spec), markup=False)
     for table in terminal_tables(table_sections(spec, rows)):

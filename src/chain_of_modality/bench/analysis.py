@@ -1,0 +1,492 @@
+"""``com bench analysis``: Table I of the paper, resumable: plan accuracy and similarity per task and method.
+
+For each task, N synthetic demos (``RUN_DIR/demos/TASK-0000``, seed = seed + index) are generated,
+or reused when a demo of the same task, seed and noise is there. Each demo is analysed R times
+(repeats differ by the model's sampling seed, the repeat's index, where the API takes one) by
+every method of the table: each strategy over all modalities (the strategy comparison) and
+Chain-of-Modality over each modality set (the ablation); each plan is scored against the demo's
+``plan.json`` with the task's aliases. A plan the model refused, cut off or never wrote readably
+scores 0/0 and keeps the error; any other model failure stops the run, to be resumed.
+
+The built-in reasoner is one deterministic procedure whatever the strategy, so for it the strategy
+axis and the repeats collapse: its rows are the modality sets, each run once.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from chain_of_modality._atomic import write_text_atomic
+from chain_of_modality.bench.executor import Executor, Unit, run_units
+from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
+from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
+from chain_of_modality.reasoning.analyze import BUILTIN
+from chain_of_modality.reasoning.config import MODALITY_SETS, STRATEGIES
+from chain_of_modality.vlm.base import DEFAULT_MAX_TOKENS, DEFAULT_STAGE, CallLog, Reply, VLMBackend
+
+NOISES = ("low", "medium", "high")
+ALL = "all"
+COM = "com"
+AVERAGE = "average"
+STRATEGY_LABELS = {
+    "com": "CoM",
+    "merged": "Merged",
+    "merged-sep": "Merged-Sep",
+    "sep-merged": "Sep-Merged",
+    "sep-sep": "Sep-Sep",
+    BUILTIN: "built-in",
+}
+MODALITY_LABELS = {
+    "image": "Image-only",
+    "no-image": "w.o. img",
+    "no-force": "w.o. force",
+    "no-hand": "w.o. hand",
+    "all": "All",
+}
+"""The paper's names of the modality sets (Table I)."""
+
+_DEMO_WORKER = "chain_of_modality.bench.analysis:demo_unit"
+_ANALYSIS_WORKER = "chain_of_modality.bench.analysis:analysis_unit"
+
+
+def default_tasks() -> tuple[str, ...]:
+    """The tasks of the analysis experiment, and ``wipe_board`` (tagged robot only, analysed all the same)."""
+    from chain_of_modality.tasks import task_names
+
+    return tuple(dict.fromkeys((*task_names("analysis"), "wipe_board")))
+
+
+@dataclass(frozen=True)
+class AnalysisBench:
+    """What to run; validated on creation.
+
+    Attributes:
+        tasks: the tasks (table columns).
+        strategies: strategies compared over all modalities.
+        modality_sets: modality sets of the Chain-of-Modality ablation (names of ``MODALITY_SETS``).
+        n: demos a task.
+        repeats: analyses a demo and method.
+        vlm: ``builtin`` or a backend spec (``openai:gpt-4o``).
+        base_url: the server of an OpenAI-compatible backend, or None.
+        seed: seed of the first demo of each task.
+        noise: sensor noise of the demos.
+        cache_path: the model reply cache, or None for none.
+
+    Raises:
+        BenchError: an unknown task, strategy, modality set or noise, or a count below 1.
+    """
+
+    tasks: tuple[str, ...]
+    strategies: tuple[str, ...] = STRATEGIES
+    modality_sets: tuple[str, ...] = tuple(MODALITY_SETS)
+    n: int = 10
+    repeats: int = 3
+    vlm: str = BUILTIN
+    base_url: str | None = None
+    seed: int = 0
+    noise: str = "medium"
+    cache_path: str | None = None
+
+    def __post_init__(self) -> None:
+        from chain_of_modality.tasks import get_task
+
+        for task in self.tasks:
+            get_task(task)
+        _require_known("strategy", self.strategies, STRATEGIES)
+        _require_known("modality set", self.modality_sets, tuple(MODALITY_SETS))
+        _require_known("noise", (self.noise,), NOISES)
+        for name, count in (("--n", self.n), ("--repeats", self.repeats)):
+            if count < 1:
+                raise BenchError(f"{name} must be at least 1, got {count}")
+        if not self.tasks:
+            raise BenchError("no task given: use --tasks all or names such as open_bottle,play_drum")
+        if not self.methods():
+            raise BenchError("nothing to compare: give at least one strategy or modality set")
+
+    @property
+    def builtin(self) -> bool:
+        """True for the built-in reasoner, whose strategy axis and repeats collapse."""
+        return self.vlm == BUILTIN
+
+    @property
+    def effective_strategies(self) -> tuple[str, ...]:
+        """The strategies run: ``builtin`` alone for the built-in reasoner."""
+        return (BUILTIN,) if self.builtin else self.strategies
+
+    @property
+    def effective_repeats(self) -> int:
+        """The repeats run: 1 for the built-in reasoner."""
+        return 1 if self.builtin else self.repeats
+
+    def methods(self) -> tuple[tuple[str, str], ...]:
+        """The (strategy, modality set) pairs the table shows, in its order.
+
+        Each strategy over all modalities, then CoM (or the built-in reasoner) over each modality set.
+        """
+        ablated = BUILTIN if self.builtin else COM
+        compared = () if self.builtin else tuple((strategy, ALL) for strategy in self.strategies)
+        return tuple(dict.fromkeys((*compared, *((ablated, name) for name in self.modality_sets))))
+
+    def fixed_options(self) -> dict[str, Any]:
+        """The options a resumed run must repeat exactly (``run.json``)."""
+        return {"vlm": self.vlm, "base_url": self.base_url, "seed": self.seed, "noise": self.noise}
+
+    def growing_options(self) -> dict[str, Any]:
+        """The options a resumed run may only extend (``run.json``)."""
+        return {
+            "tasks": list(self.tasks),
+            "strategies": list(self.effective_strategies),
+            "modalities": list(self.modality_sets),
+            "n": self.n,
+            "repeats": self.effective_repeats,
+        }
+
+
+@dataclass(frozen=True)
+class Row:
+    """One cell of Table I: a method on a task (or ``average``), mean over demos and repeats.
+
+    Attributes:
+        strategy: the strategy (``builtin`` for the built-in reasoner).
+        modalities: the modality set.
+        task: the task, or ``average`` (the mean of the task means; ``n`` the analyses of all tasks).
+        accuracy: mean exact accuracy.
+        similarity: mean similarity.
+        n: the analyses averaged.
+    """
+
+    strategy: str
+    modalities: str
+    task: str
+    accuracy: float
+    similarity: float
+    n: int
+
+    def to_json(self) -> dict[str, Any]:
+        """The row as ``--json`` prints it (metrics rounded to 4 decimals)."""
+        return {
+            "strategy": self.strategy,
+            "modalities": self.modalities,
+            "task": self.task,
+            "accuracy": round(self.accuracy, 4),
+            "similarity": round(self.similarity, 4),
+            "n": self.n,
+        }
+
+
+def demo_path(run_dir: str | Path, task: str, index: int) -> Path:
+    """Where demo ``index`` of ``task`` lives in a run folder."""
+    from chain_of_modality.synth.generate import demo_folder_name
+
+    return Path(run_dir).resolve() / "demos" / demo_folder_name(task, index)
+
+
+def demo_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
+    """One unit a demo to generate (or reuse)."""
+    return [
+        Unit(
+            {"unit": "demo", "task": task, "index": index},
+            {
+                "task": task,
+                "path": str(demo_path(run_dir, task, index)),
+                "seed": bench.seed + index,
+                "noise": bench.noise,
+            },
+        )
+        for task in bench.tasks
+        for index in range(bench.n)
+    ]
+
+
+def analysis_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
+    """One unit an analysis: demo x method x repeat, a demo's units next to each other."""
+    units = []
+    for task in bench.tasks:
+        for index in range(bench.n):
+            for strategy, modalities in bench.methods():
+                for repeat in range(bench.effective_repeats):
+                    key = {
+                        "unit": "analysis",
+                        "task": task,
+                        "index": index,
+                        "strategy": strategy,
+                        "modalities": modalities,
+                        "repeat": repeat,
+                    }
+                    payload = {
+                        **key,
+                        "demo": str(demo_path(run_dir, task, index)),
+                        "vlm": bench.vlm,
+                        "base_url": bench.base_url,
+                        "cache": bench.cache_path,
+                    }
+                    units.append(Unit(key, payload))
+    return units
+
+
+def run_analysis_bench(
+    bench: AnalysisBench,
+    run_dir: str | Path,
+    executor: Executor,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Row]:
+    """Run (or resume) the benchmark in ``run_dir`` and write its results, table and plots.
+
+    Args:
+        bench: what to run.
+        run_dir: the run folder; units already in its ``results.jsonl`` are not run again.
+        executor: where units run.
+        progress: called as ``progress(done, total)`` over the units this call runs.
+
+    Returns:
+        The rows of the table (see :func:`summarize`).
+
+    Raises:
+        BenchError: the folder holds a run with other options, or a unit failed.
+    """
+    run_dir = Path(run_dir)
+    with BenchRun(run_dir, "analysis", bench.fixed_options(), bench.growing_options()) as run:
+        demos, analyses = demo_units(bench, run_dir), analysis_units(bench, run_dir)
+        total = sum(unit.key not in run.store for unit in (*demos, *analyses))
+        done = 0
+
+        def advance(unit: Unit, result: Any) -> None:
+            nonlocal done
+            done += 1
+            if progress is not None:
+                progress(done, total)
+
+        if progress is not None:
+            progress(0, total)
+        run_units(demos, _DEMO_WORKER, run.store, executor, progress=advance)
+        run_units(analyses, _ANALYSIS_WORKER, run.store, executor, progress=advance)
+        rows = summarize(bench, run.store)
+        write_outputs(bench, rows, run_dir)
+    return rows
+
+
+def summarize(bench: AnalysisBench, store: ResultStore) -> list[Row]:
+    """The mean accuracy and similarity of each method on each task, then on average over the tasks.
+
+    Raises:
+        BenchError: an analysis of ``bench`` is not in ``store`` yet.
+    """
+    rows = []
+    for strategy, modalities in bench.methods():
+        per_task = []
+        for task in bench.tasks:
+            results = []
+            for index in range(bench.n):
+                for repeat in range(bench.effective_repeats):
+                    key = {
+                        "unit": "analysis",
+                        "task": task,
+                        "index": index,
+                        "strategy": strategy,
+                        "modalities": modalities,
+                        "repeat": repeat,
+                    }
+                    if key not in store:
+                        raise BenchError(f"the analysis {key} has not run yet: resume the run")
+                    results.append(store.get(key))
+            accuracy = sum(result["accuracy"] for result in results) / len(results)
+            similarity = sum(result["similarity"] for result in results) / len(results)
+            per_task.append(Row(strategy, modalities, task, accuracy, similarity, len(results)))
+        rows += per_task
+        rows.append(
+            Row(
+                strategy,
+                modalities,
+                AVERAGE,
+                sum(row.accuracy for row in per_task) / len(per_task),
+                sum(row.similarity for row in per_task) / len(per_task),
+                sum(row.n for row in per_task),
+            )
+        )
+    return rows
+
+
+def table_sections(bench: AnalysisBench, rows: Sequence[Row]) -> list[Section]:
+    """Table I in the paper's layout: strategies over all modalities, then the modality ablation."""
+    columns = (*bench.tasks, AVERAGE)
+    cells = {(row.strategy, row.modalities, row.task): row for row in rows}
+
+    def line(label: str, strategy: str, modalities: str) -> tuple[str, tuple[Cell, ...]]:
+        found = [cells[(strategy, modalities, column)] for column in columns]
+        return label, tuple(
+            Cell(
+                f"{row.accuracy:.2f}/{row.similarity:.2f}",
+                {"accuracy": row.accuracy, "similarity": row.similarity},
+            )
+            for row in found
+        )
+
+    sections = []
+    if not bench.builtin:
+        compared = tuple(line(STRATEGY_LABELS[s], s, ALL) for s in bench.strategies)
+        sections.append(Section("Strategies (all modalities)", "strategy", columns, compared))
+    ablated = BUILTIN if bench.builtin else COM
+    who = "built-in reasoner" if bench.builtin else "strategy CoM"
+    ablation = tuple(line(MODALITY_LABELS[m], ablated, m) for m in bench.modality_sets)
+    sections.append(Section(f"Modalities ({who})", "modalities", columns, ablation))
+    return sections
+
+
+def caption(bench: AnalysisBench) -> str:
+    """What the table shows: the model, the counts, the noise and what a cell means."""
+    repeats = "" if bench.builtin else f", {_count(bench.repeats, 'repeat')} a demo"
+    return (
+        f"Plan accuracy / similarity ({bench.vlm}; {_count(bench.n, 'demo')} a task{repeats}; "
+        f"{bench.noise} noise; mean over demos and repeats)"
+    )
+
+
+def write_outputs(bench: AnalysisBench, rows: Sequence[Row], run_dir: str | Path) -> list[Path]:
+    """``results.json``, ``table.md`` and ``plots/*.png`` in the run folder; returns their paths."""
+    run_dir = Path(run_dir)
+    sections = table_sections(bench, rows)
+    document = {
+        "options": {**bench.fixed_options(), **bench.growing_options()},
+        "rows": [row.to_json() for row in rows],
+    }
+    results = write_text_atomic(run_dir / "results.json", json.dumps(document, indent=2) + "\n")
+    table = write_text_atomic(run_dir / "table.md", markdown(sections, caption(bench)))
+    return [results, table, *plot_sections(sections, run_dir / "plots")]
+
+
+def demo_unit(payload: dict[str, Any]) -> dict[str, Any]:
+    """Worker: generate one demo, unless the folder already holds this task, seed and noise's demo.
+
+    ``generate_demo`` writes into a staging folder and renames it when complete, so a killed
+    generation leaves no demo behind and is redone.
+    """
+    from chain_of_modality.synth import GENERATOR_VERSION
+
+    path = Path(payload["path"])
+    wanted = {
+        "task": payload["task"],
+        "seed": payload["seed"],
+        "noise": payload["noise"],
+        "generator_version": GENERATOR_VERSION,
+    }
+    if _provenance(path, wanted) == wanted and (path / "plan.json").is_file():
+        return {"generated": False}
+    from chain_of_modality.synth.generate import SynthOptions, generate_demo  # a few seconds of imports
+
+    generate_demo(payload["task"], path, seed=payload["seed"], options=SynthOptions(noise=payload["noise"]))
+    return {"generated": True}
+
+
+def analysis_unit(payload: dict[str, Any]) -> dict[str, Any]:
+    """Worker: analyse one demo with one method and repeat, and score the plan against ``plan.json``."""
+    from chain_of_modality.demo.folder import load_demo
+    from chain_of_modality.plan import load_plan, score_plans
+    from chain_of_modality.reasoning import AnalysisConfig, analyze
+    from chain_of_modality.tasks import get_task
+    from chain_of_modality.vlm.errors import ModelRefusal, ModelReplyTruncated, ModelReplyUnusable
+
+    strategy = COM if payload["strategy"] == BUILTIN else payload["strategy"]
+    config = AnalysisConfig(strategy=strategy, modalities=MODALITY_SETS[payload["modalities"]])
+    if payload["vlm"] == BUILTIN:
+        backend: Any = BUILTIN
+    else:
+        backend = _SeededBackend(
+            _backend(payload["vlm"], payload["base_url"], payload["cache"]), payload["repeat"]
+        )
+    path = Path(payload["demo"])
+    truth = load_plan(path / "plan.json")
+    started = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # synthetic EMG carries a few malformed lines on purpose
+        demo = load_demo(path)
+    with demo:
+        try:
+            result = analyze(demo, backend, config)
+        except (ModelRefusal, ModelReplyTruncated, ModelReplyUnusable) as error:  # the model's answer: wrong
+            usage = {name: None for name in ("calls", "cache_hits", "tokens_in", "tokens_out")}
+            scored = {"accuracy": 0.0, "similarity": 0.0, "plan": None, "error": str(error)}
+        else:
+            score = score_plans(result.plan, truth, get_task(payload["task"]).aliases)
+            total = result.usage.total
+            usage = {
+                "calls": total.calls,
+                "cache_hits": total.cache_hits,
+                "tokens_in": total.tokens_in,
+                "tokens_out": total.tokens_out,
+            }
+            scored = {
+                "accuracy": score.accuracy,
+                "similarity": score.similarity,
+                "plan": result.plan.to_text(),
+                "error": None,
+            }
+    return {**scored, **usage, "seconds": round(time.perf_counter() - started, 3)}
+
+
+@functools.cache
+def _backend(vlm: str, base_url: str | None, cache: str | None) -> VLMBackend:
+    """One backend a process (workers analyse many units through it)."""
+    from chain_of_modality.vlm import make_backend
+
+    return make_backend(vlm, base_url=base_url, cache_path=cache, env=os.environ)
+
+
+class _SeededBackend(VLMBackend):
+    """A backend whose every call carries one sampling seed, so that repeats of an analysis differ.
+
+    ``AnalysisConfig`` has no seed (the analysis passes none); this view of the shared backend
+    adds it, cache and usage log staying the wrapped backend's.
+    """
+
+    def __init__(self, backend: VLMBackend, seed: int) -> None:
+        super().__init__(backend.model, endpoint=backend.endpoint)
+        self.kind, self.key_env = backend.kind, backend.key_env
+        self._backend, self._seed = backend, seed
+
+    def complete(
+        self,
+        messages: Sequence[Any],
+        *,
+        temperature: float = 0.0,
+        max_tokens: int = DEFAULT_MAX_TOKENS,
+        seed: int | None = None,
+        stage: str = DEFAULT_STAGE,
+        log: CallLog | None = None,
+    ) -> Reply:
+        """The wrapped backend's reply, asked with this view's seed."""
+        return self._backend.complete(
+            messages, temperature=temperature, max_tokens=max_tokens, seed=self._seed, stage=stage, log=log
+        )
+
+    def _complete(self, messages: Any, *, temperature: float, max_tokens: int, seed: int | None) -> Reply:
+        return self._backend._complete(
+            messages, temperature=temperature, max_tokens=max_tokens, seed=self._seed
+        )
+
+
+def _provenance(path: Path, wanted: dict[str, Any]) -> dict[str, Any] | None:
+    """The ``wanted`` fields of a demo folder's ``synth.json``, or None when there is no readable one."""
+    try:
+        synth = json.loads((path / "synth.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return {name: synth.get(name) for name in wanted}
+
+
+def _count(number: int, thing: str) -> str:
+    return f"{number} {thing}{'s' * (number != 1)}"
+
+
+def _require_known(what: str, values: Sequence[str], known: tuple[str, ...]) -> None:
+    for value in values:
+        if value not in known:
+            raise BenchError(f"unknown {what} {value!r}; valid: {', '.join(known)}")

@@ -1,0 +1,235 @@
+"""Where benchmark units run: this process, a pool of spawned processes, or Ray tasks.
+
+A unit is a JSON key (its name in the :class:`~chain_of_modality.bench.store.ResultStore`) and a
+JSON payload; a worker is a function named by import path (``"package.module:function"``) that
+takes the payload and returns the unit's JSON result. Workers run anywhere (another process,
+another machine), so they get only the payload and import what they need; only the process that
+drives the run writes the store, in the order results arrive.
+
+A worker's :class:`~chain_of_modality.errors.ChainOfModalityError` stops the run with its one-line
+message (the units done so far stay done); any other exception is a bug and stops it with the
+worker's traceback.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import multiprocessing
+import signal
+import traceback
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Generator, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from chain_of_modality.bench.store import BenchError, ResultStore, unit_id
+from chain_of_modality.errors import ChainOfModalityError, DependencyNotInstalled
+
+EXECUTORS = ("local", "ray")
+RAY_INSTALL = "pip install 'chain-of-modality[ray]'"
+
+Outcome = tuple[str, Any]
+"""What a worker call sends back: ``("ok", result)``, ``("error", message)`` or ``("crash", traceback)``."""
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One piece of work: its key in the store and what its worker gets."""
+
+    key: dict[str, Any]
+    payload: dict[str, Any]
+
+
+def call_worker(worker: str, payload: dict[str, Any]) -> Outcome:
+    """Run ``worker(payload)``, its failure turned into data (exceptions may not survive pickling)."""
+    try:
+        module, _, name = worker.partition(":")
+        function = getattr(importlib.import_module(module), name)
+        return "ok", function(payload)
+    except ChainOfModalityError as error:
+        return "error", str(error)
+    except Exception:  # a bug: the traceback, as text, for the driver to show
+        return "crash", traceback.format_exc()
+
+
+class Executor(ABC):
+    """Runs units through a worker and yields each unit with its outcome as it finishes.
+
+    Use as a context manager: leaving it frees the processes or the Ray connection.
+    """
+
+    @abstractmethod
+    def run(self, worker: str, units: Sequence[Unit]) -> Generator[tuple[Unit, Outcome], None, None]:
+        """The outcomes of ``units``, in the order they finish; closing the generator stops the rest."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Free what the executor holds."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+class InProcess(Executor):
+    """Units one after the other in this process (``--workers 1``)."""
+
+    def run(self, worker: str, units: Sequence[Unit]) -> Generator[tuple[Unit, Outcome], None, None]:
+        """Each unit in turn."""
+        for unit in units:
+            yield unit, call_worker(worker, unit.payload)
+
+    def close(self) -> None:
+        """Nothing to free: the units ran here."""
+
+
+class ProcessPool(Executor):
+    """Units in ``workers`` spawned processes (spawn: no forked copy of a renderer or a model client).
+
+    The processes start with the first :meth:`run` and serve every later one (their imports and
+    model clients are paid once). They ignore Ctrl-C: the driver gets it and terminates them, as it
+    does when a run stops early for any reason.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._pool: Any = None
+
+    def run(self, worker: str, units: Sequence[Unit]) -> Generator[tuple[Unit, Outcome], None, None]:
+        """The units spread over the pool, as they finish."""
+        if not units:
+            return
+        if self._pool is None:
+            self._pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_ignore_ctrl_c)
+        jobs = [(worker, index, unit.payload) for index, unit in enumerate(units)]
+        finished = 0
+        try:
+            for index, outcome in self._pool.imap_unordered(_call_indexed, jobs):
+                finished += 1
+                yield units[index], outcome
+        finally:
+            if finished < len(units):  # stopped early: units still running are abandoned
+                self._stop(terminate=True)
+
+    def close(self) -> None:
+        """Let the processes exit."""
+        self._stop(terminate=False)
+
+    def _stop(self, *, terminate: bool) -> None:
+        if self._pool is None:
+            return
+        if terminate:
+            self._pool.terminate()
+        else:
+            self._pool.close()
+        self._pool.join()
+        self._pool = None
+
+
+class RayExecutor(Executor):
+    """Units as Ray tasks on ``ray.init()``: a local instance, or the cluster ``RAY_ADDRESS`` names.
+
+    On a cluster, every path in the payloads (the run folder, the reply cache) must be on a file
+    system the nodes share, and the nodes need the API keys in their environment.
+
+    Raises:
+        DependencyNotInstalled: Ray is not installed.
+    """
+
+    def __init__(self) -> None:
+        try:
+            import ray
+        except ModuleNotFoundError:
+            raise DependencyNotInstalled(f"--executor ray needs Ray: {RAY_INSTALL}") from None
+        self._ray = ray
+        if not ray.is_initialized():
+            ray.init()
+        self._remote = ray.remote(call_worker)
+
+    def run(self, worker: str, units: Sequence[Unit]) -> Generator[tuple[Unit, Outcome], None, None]:
+        """Every unit submitted at once, yielded as it finishes; the rest cancelled on the way out."""
+        ray = self._ray
+        pending = {self._remote.remote(worker, unit.payload): unit for unit in units}
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for reference in done:
+                    yield pending.pop(reference), ray.get(reference)
+        finally:
+            for reference in pending:
+                ray.cancel(reference, force=True)
+
+    def close(self) -> None:
+        """Disconnect from Ray (a local instance this process started shuts down)."""
+        self._ray.shutdown()
+
+
+def make_executor(name: str, workers: int) -> Executor:
+    """The executor ``--executor NAME --workers W`` asks for.
+
+    Raises:
+        BenchError: an unknown executor or a worker count below 1.
+        DependencyNotInstalled: ``ray`` without Ray installed.
+    """
+    if workers < 1:
+        raise BenchError(f"--workers must be at least 1, got {workers}")
+    if name == "ray":
+        return RayExecutor()
+    if name != "local":
+        raise BenchError(f"unknown executor {name!r}: use {' or '.join(EXECUTORS)}")
+    return InProcess() if workers == 1 else ProcessPool(workers)
+
+
+def run_units(
+    units: Iterable[Unit],
+    worker: str,
+    store: ResultStore,
+    executor: Executor,
+    *,
+    progress: Callable[[Unit, Any], None] | None = None,
+) -> int:
+    """Run the units ``store`` does not have, appending each result the moment it arrives.
+
+    Args:
+        units: the units of the run (those done, and repeats of a key, are skipped).
+        worker: import path of the worker function.
+        store: where results go.
+        executor: where units run.
+        progress: called as ``progress(unit, result)`` after each result is stored.
+
+    Returns:
+        How many units ran.
+
+    Raises:
+        BenchError: a unit failed with a user error (its message, and the unit).
+        RuntimeError: a unit failed with a bug (the worker's traceback).
+    """
+    pending = {unit_id(unit.key): unit for unit in units if unit.key not in store}
+    ran = 0
+    with contextlib.closing(executor.run(worker, list(pending.values()))) as outcomes:
+        for unit, (status, value) in outcomes:
+            if status == "error":
+                raise BenchError(f"{_describe(unit.key)}: {value}")
+            if status == "crash":
+                raise RuntimeError(f"{_describe(unit.key)} failed:\n{value}")
+            store.append(unit.key, value)
+            ran += 1
+            if progress is not None:
+                progress(unit, value)
+    return ran
+
+
+def _describe(key: dict[str, Any]) -> str:
+    return "unit " + ", ".join(f"{name}={value}" for name, value in key.items())
+
+
+def _call_indexed(job: tuple[str, int, dict[str, Any]]) -> tuple[int, Outcome]:
+    worker, index, payload = job
+    return index, call_worker(worker, payload)
+
+
+def _ignore_ctrl_c() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
