@@ -787,7 +787,7 @@ def main() -> None:
     warnings.simplefilter("default")
     warnings.showwarning = _show_warning
     try:
-        app(standalone_mode=False)
+        code = app(standalone_mode=False)  # a typer.Exit(code) inside a command comes back as its code
     except ChainOfModalityError as error:
         _err.print(f"error: {error}", markup=False)
         sys.exit(2)
@@ -799,6 +799,7 @@ def main() -> None:
     except typer.TyperException as error:  # usage errors: bad options, missing arguments
         error.show()
         sys.exit(getattr(error, "exit_code", 2))
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
