@@ -703,8 +703,6 @@ def bench_analysis(
     as_json: Annotated[bool, typer.Option("--json", help="Print the rows as one JSON object, last.")] = False,
 ) -> None:
     """Table I: plan accuracy/similarity of each strategy and modality set on N synthetic demos a task."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
     from chain_of_modality.bench.analysis import (
         AnalysisBench,
         caption,
@@ -712,8 +710,6 @@ def bench_analysis(
         run_analysis_bench,
         table_sections,
     )
-    from chain_of_modality.bench.executor import make_executor
-    from chain_of_modality.bench.tables import terminal_tables
 
     def names(text: str) -> tuple[str, ...]:
         return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
@@ -736,6 +732,81 @@ def bench_analysis(
             "repeats collapse: running the modality rows once each"
         )
     run_dir = out or Path("bench-runs") / f"analysis-{vlm.replace(':', '-').replace('/', '-')}"
+    rows = _run_bench(
+        lambda pool, progress: run_analysis_bench(spec, run_dir, pool, progress=progress),
+        run_dir,
+        executor,
+        workers,
+    )
+    _print_bench(caption(spec), table_sections(spec, rows), run_dir, rows, as_json)
+
+
+@bench.command("robot")
+def bench_robot(
+    tasks: Annotated[
+        str, typer.Option("--tasks", help="all (every task with robot trials), or names.")
+    ] = "all",
+    robots: Annotated[
+        str, typer.Option("--robots", help="Robots (comma-separated): aloha, kuka.")
+    ] = "aloha,kuka",
+    trials: Annotated[
+        int, typer.Option("--trials", min=1, help="Trial scenes a task, robot and program.")
+    ] = 20,
+    vlm: Annotated[
+        str,
+        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
+    ] = "builtin",
+    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the demonstrations and the trial scenes.")] = 0,
+    noise: Annotated[
+        Noise, typer.Option("--noise", help="Sensor noise of the demonstrations.")
+    ] = Noise.medium,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes running units.")] = 1,
+    executor: Annotated[str, typer.Option("--executor", help="local (processes) or ray.")] = "local",
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Run folder; rerun with it to resume (default: bench-runs/robot-VLM)."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as one JSON object, last.")] = False,
+) -> None:
+    """Table II: robot success of the learned programs beside the hand-written oracles, per task and robot."""
+    from chain_of_modality.bench.robot import (
+        RobotBench,
+        caption,
+        default_tasks,
+        run_robot_bench,
+        table_sections,
+    )
+
+    def names(text: str) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
+
+    spec = RobotBench(
+        tasks=default_tasks() if tasks.strip() == "all" else names(tasks),
+        robots=names(robots),
+        trials=trials,
+        vlm=vlm,
+        base_url=base_url,
+        seed=seed,
+        noise=noise.value,
+        cache_path=None if vlm == "builtin" else str(_default_cache()),
+    )
+    run_dir = out or Path("bench-runs") / f"robot-{vlm.replace(':', '-').replace('/', '-')}"
+    rows = _run_bench(
+        lambda pool, progress: run_robot_bench(spec, run_dir, pool, progress=progress),
+        run_dir,
+        executor,
+        workers,
+    )
+    _print_bench(caption(spec), table_sections(spec, rows), run_dir, rows, as_json)
+
+
+def _run_bench(run, run_dir: Path, executor: str, workers: int):
+    """Run a benchmark with a progress bar over its units; Ctrl-C keeps what is done, says how to resume."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from chain_of_modality.bench.executor import make_executor
+
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     try:
         with (
@@ -743,12 +814,7 @@ def bench_analysis(
             Progress(*columns, console=_err, transient=True) as bar,
         ):
             units = bar.add_task(f"units of {run_dir}", total=None)
-            rows = run_analysis_bench(
-                spec,
-                run_dir,
-                pool,
-                progress=lambda done, total: bar.update(units, completed=done, total=total),
-            )
+            return run(pool, lambda done, total: bar.update(units, completed=done, total=total))
     except KeyboardInterrupt:
         _err.print(
             f"interrupted: finished units are kept in {run_dir}/results.jsonl; "
@@ -756,9 +822,15 @@ def bench_analysis(
         )
         # Not typer.Exit: main() runs click non-standalone, which returns an Exit's code instead of exiting.
         raise SystemExit(130) from None
+
+
+def _print_bench(caption: str, sections, run_dir: Path, rows, as_json: bool) -> None:
+    """The table on the console (stderr with --json), where the files went, and the JSON rows."""
+    from chain_of_modality.bench.tables import terminal_tables
+
     console = _err if as_json else _out
-    console.print(caption(spec), markup=False)
-    for table in terminal_tables(table_sections(spec, rows)):
+    console.print(caption, markup=False)
+    for table in terminal_tables(sections):
         console.print(table)
     _err.print(f"wrote {run_dir}/results.json, table.md and plots/")
     if as_json:

@@ -400,7 +400,7 @@ def analysis_unit(payload: dict[str, Any]) -> dict[str, Any]:
         backend: Any = BUILTIN
     else:
         backend = _SeededBackend(
-            _backend(payload["vlm"], payload["base_url"], payload["cache"]), payload["repeat"]
+            process_backend(payload["vlm"], payload["base_url"], payload["cache"]), payload["repeat"]
         )
     path = Path(payload["demo"])
     truth = load_plan(path / "plan.json")
@@ -433,7 +433,7 @@ def analysis_unit(payload: dict[str, Any]) -> dict[str, Any]:
 
 
 @functools.cache
-def _backend(vlm: str, base_url: str | None, cache: str | None) -> VLMBackend:
+def process_backend(vlm: str, base_url: str | None, cache: str | None) -> VLMBackend:
     """One backend a process (workers analyse many units through it)."""
     from chain_of_modality.vlm import make_backend
 
