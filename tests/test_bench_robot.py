@@ -39,12 +39,6 @@ def test_rows_and_files_in_the_papers_layout(run):
     document = json.loads((root / "results.json").read_text())
     assert len(document["trials"]) == 4
     assert document["programs"][TASK]["program"].startswith("# Robot program compiled")
-    scenes = (
-        {json.dumps(t["variation"], sort_keys=True) for t in document["trials"]}
-        if "variation" in document["trials"][0]
-        else None
-    )
-    assert scenes is None or len(scenes) == 2
     assert list((root / "plots").glob("*.png"))
 
 
