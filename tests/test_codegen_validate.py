@@ -10,20 +10,9 @@ import pytest
 from chain_of_modality.codegen import ProgramRejectedError, validate_program
 from chain_of_modality.codegen.validate import MAX_NODES, MAX_SOURCE_CHARS
 from chain_of_modality.errors import ChainOfModalityError, ProgramValidationError
+from chain_of_modality.plan.skills import PROGRAM_SKILLS as SKILL_NAMES
 
-SKILLS = (
-    "Find",
-    "Move_to",
-    "Grasp",
-    "Release",
-    "Twist",
-    "Push_towards",
-    "Insert",
-    "Press",
-    "Hit",
-    "Wipe",
-    "Lift",
-)
+SKILLS = SKILL_NAMES
 
 PAPER_LISTING = """
 from skills import Find, Move_to, Grasp, Twist, Release

@@ -12,22 +12,10 @@ import signal
 from typing import Any
 
 from chain_of_modality.plan.skills import FORCE_RANGE
+from chain_of_modality.plan.skills import PROGRAM_SKILLS as SKILL_NAMES
 from chain_of_modality.robot.errors import RobotError
 
 FACTORY = "fakes.fake_skills:make"
-SKILL_NAMES = (
-    "Find",
-    "Move_to",
-    "Grasp",
-    "Release",
-    "Twist",
-    "Push_towards",
-    "Insert",
-    "Press",
-    "Hit",
-    "Wipe",
-    "Lift",
-)
 POSITION = (0.1, 0.5, 0.05)
 
 _SCENE = """

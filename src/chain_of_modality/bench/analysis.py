@@ -30,7 +30,7 @@ from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning.analyze import BUILTIN
 from chain_of_modality.reasoning.config import MODALITY_SETS, STRATEGIES
-from chain_of_modality.vlm.base import DEFAULT_MAX_TOKENS, DEFAULT_STAGE, CallLog, Reply, VLMBackend
+from chain_of_modality.vlm.base import VLMBackend
 
 NOISES = ("low", "medium", "high")
 ALL = "all"
@@ -395,13 +395,13 @@ def analysis_unit(payload: dict[str, Any]) -> dict[str, Any]:
     from chain_of_modality.vlm.errors import ModelRefusal, ModelReplyTruncated, ModelReplyUnusable
 
     strategy = COM if payload["strategy"] == BUILTIN else payload["strategy"]
-    config = AnalysisConfig(strategy=strategy, modalities=MODALITY_SETS[payload["modalities"]])
+    config = AnalysisConfig(
+        strategy=strategy, modalities=MODALITY_SETS[payload["modalities"]], seed=payload["repeat"]
+    )
     if payload["vlm"] == BUILTIN:
         backend: Any = BUILTIN
     else:
-        backend = _SeededBackend(
-            process_backend(payload["vlm"], payload["base_url"], payload["cache"]), payload["repeat"]
-        )
+        backend = process_backend(payload["vlm"], payload["base_url"], payload["cache"])
     path = Path(payload["demo"])
     truth = load_plan(path / "plan.json")
     started = time.perf_counter()
@@ -438,39 +438,6 @@ def process_backend(vlm: str, base_url: str | None, cache: str | None) -> VLMBac
     from chain_of_modality.vlm import make_backend
 
     return make_backend(vlm, base_url=base_url, cache_path=cache, env=os.environ)
-
-
-class _SeededBackend(VLMBackend):
-    """A backend whose every call carries one sampling seed, so that repeats of an analysis differ.
-
-    ``AnalysisConfig`` has no seed (the analysis passes none); this view of the shared backend
-    adds it, cache and usage log staying the wrapped backend's.
-    """
-
-    def __init__(self, backend: VLMBackend, seed: int) -> None:
-        super().__init__(backend.model, endpoint=backend.endpoint)
-        self.kind, self.key_env = backend.kind, backend.key_env
-        self._backend, self._seed = backend, seed
-
-    def complete(
-        self,
-        messages: Sequence[Any],
-        *,
-        temperature: float = 0.0,
-        max_tokens: int = DEFAULT_MAX_TOKENS,
-        seed: int | None = None,
-        stage: str = DEFAULT_STAGE,
-        log: CallLog | None = None,
-    ) -> Reply:
-        """The wrapped backend's reply, asked with this view's seed."""
-        return self._backend.complete(
-            messages, temperature=temperature, max_tokens=max_tokens, seed=self._seed, stage=stage, log=log
-        )
-
-    def _complete(self, messages: Any, *, temperature: float, max_tokens: int, seed: int | None) -> Reply:
-        return self._backend._complete(
-            messages, temperature=temperature, max_tokens=max_tokens, seed=self._seed
-        )
 
 
 def _provenance(path: Path, wanted: dict[str, Any]) -> dict[str, Any] | None:

@@ -112,3 +112,6 @@ SKILLS: tuple[Skill, ...] = (
 )
 
 SKILLS_BY_NAME: dict[str, Skill] = {skill.name: skill for skill in SKILLS}
+
+PROGRAM_SKILLS: tuple[str, ...] = ("Find", *SKILLS_BY_NAME)
+"""The names a robot program may import from ``skills``: ``Find`` (perception), then every plan skill."""

@@ -88,6 +88,8 @@ class AnalysisConfig:
         signal_rate_hz: rate the force and fingertip series are written at [Hz].
         temperature: sampling temperature of every model call.
         max_tokens: output-token limit of every model call.
+        seed: sampling seed of every model call, where the API takes one (repeats of a benchmark
+            differ by it); None sends none.
     """
 
     strategy: Strategy = "com"
@@ -99,6 +101,7 @@ class AnalysisConfig:
     signal_rate_hz: float = 10.0
     temperature: float = 0.0
     max_tokens: int = DEFAULT_MAX_TOKENS
+    seed: int | None = None
 
     def __post_init__(self) -> None:
         _require_choice("strategy", self.strategy, STRATEGIES)

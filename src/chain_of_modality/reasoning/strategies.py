@@ -134,6 +134,7 @@ class ModelSession(Session):
             messages,
             temperature=self.config.temperature,
             max_tokens=self.config.max_tokens,
+            seed=self.config.seed,
             stage=stage,
             log=self.log,
         )
@@ -162,6 +163,7 @@ class ModelSession(Session):
             what=_REASK_WHAT,
             temperature=self.config.temperature,
             max_tokens=self.config.max_tokens,
+            seed=self.config.seed,
             stage=FINAL_STAGE,
             log=self.log,
         )

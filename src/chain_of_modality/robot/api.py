@@ -13,7 +13,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from chain_of_modality.plan.skills import ANGLE_RANGE, FORCE_RANGE, MOTION_DIRECTIONS, TWIST_DIRECTIONS
+from chain_of_modality.plan.skills import (
+    ANGLE_RANGE,
+    FORCE_RANGE,
+    MOTION_DIRECTIONS,
+    PROGRAM_SKILLS,
+    TWIST_DIRECTIONS,
+)
 from chain_of_modality.robot import contact, insert, skills, twist, wipe
 from chain_of_modality.robot.errors import SkillArgumentError
 from chain_of_modality.robot.perception import Location
@@ -22,19 +28,7 @@ from chain_of_modality.robot.world import Robot
 Target = str | Sequence[float]
 """An object's name (or alias), or a position ``(x, y, z)`` [m] such as ``Find`` returns."""
 
-SKILL_NAMES = (
-    "Find",
-    "Move_to",
-    "Grasp",
-    "Release",
-    "Twist",
-    "Push_towards",
-    "Insert",
-    "Press",
-    "Hit",
-    "Wipe",
-    "Lift",
-)
+SKILL_NAMES = PROGRAM_SKILLS
 """The names a program may import from ``skills``."""
 
 

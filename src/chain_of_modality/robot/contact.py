@@ -2,13 +2,15 @@
 
 ``Press`` closes the hand above the object, comes down along a straight line until the contact
 force reaches the Newtons of the asked force, holds, and rises. ``Hit`` strikes down from above at
-a speed set by the force and rebounds. The force 0-100 maps linearly to Newtons (``press_newtons``)
+a speed set by the force, follows through past the touch point by that speed's travel in
+``_FOLLOW_TIME``, and rebounds. The force 0-100 maps linearly to Newtons (``press_newtons``)
 or to a strike speed (``strike_speed``), so that light, medium and firm requests differ in the
 physics, not only in the program.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from chain_of_modality.robot.aloha import Embodiment
@@ -35,9 +37,13 @@ _PRESS_SPEEDS = ((0.6, 0.008), (1.0, 0.002))  # (share of the asked force, desce
 _PRESS_HOLD = 0.4  # [s]
 _STRIKE_HEIGHT = 0.07  # [m] the fingertips above the top where a strike starts
 _STRIKE_DEPTH = 0.04  # [m] the strike's line ends this far below the top
+# The ViperX joints are so damped that the hand's momentum is gone within a few milliseconds of
+# touching: the strike's loudness is its follow-through, the push past the touch point, which is the
+# strike's speed kept up for a moment.
+_FOLLOW_TIME = 0.016  # [s] (at 0.6 m/s a 9.6 mm push; the skin gives about 70 % of it)
+_STRIKE_DWELL = 0.08  # [s] the follow-through is held while the skin gives
 _STRIKE_SIDE = 0.5  # share of the object's half width, towards the arm, where a strike lands
 _CATCH_UP = 0.3  # [s] a strike's hand may take to reach its line's end
-_REBOUND_SPEED = 0.4  # [m/s]
 _TOUCH = 0.5  # [N] contact force that counts as touching
 
 
@@ -85,6 +91,10 @@ def press(robot: Robot, arm: Embodiment, location: Location, force: float) -> No
 def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None:
     """Strike the object at ``location`` once from above at ``strike_speed(force)``, and rebound.
 
+    At the touch the hand is aimed ``strike_speed(force) * _FOLLOW_TIME`` below the touch point and
+    held there for ``_STRIKE_DWELL``; it rebounds in joint space to where the strike started (a fast
+    straight line back up from the skin lags so unevenly across the joints that it dips into it).
+
     Raises:
         RobotError: the hand holds something.
         NothingToPressError: the strike went through its whole line without touching anything.
@@ -94,8 +104,9 @@ def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None
     back = -forward(robot, arm)
     half_width = float(np.dot(location.high - location.low, np.abs(back))) / 2
     orientation, above = _above(robot, arm, location, _STRIKE_HEIGHT, back * half_width * _STRIKE_SIDE)
+    poised = robot.sim.targets(arm.actuators)
     bottom = above - [0, 0, _STRIKE_HEIGHT + _STRIKE_DEPTH]
-    reflex = _Reflex(robot, arm, _touch_meter(robot, arm))
+    reflex = _Reflex(robot, arm, _touch_meter(robot, arm), strike_speed(force) * _FOLLOW_TIME)
     robot.sim.observers.append(reflex)
     try:
         struck = move_linear(robot, arm, bottom, orientation, strike_speed(force), until=reflex.touched)
@@ -104,9 +115,10 @@ def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None
                 f"Hit touched nothing within {_STRIKE_DEPTH * 100:g} cm below {location.name!r}'s top; "
                 "strike an object on the table"
             )
+        robot.sim.run_for(_STRIKE_DWELL)
     finally:
         robot.sim.observers.remove(reflex)
-    move_linear(robot, arm, above, orientation, _REBOUND_SPEED)
+    move_joints(robot, arm, poised)
     _retreat(robot, arm)
 
 
@@ -135,23 +147,33 @@ def _above(
 
 
 class _Reflex:
-    """Stops the arm at the very physics step its hand touches something.
+    """At the very physics step the hand touches something, aims it ``follow`` [m] past the touch.
 
     A line checks its stop test only every control period (20 ms), in which a strike would go on
-    pushing by a varying amount.
+    pushing by a varying amount. The follow-through is a straight push down from the touch point
+    (one step of the end effector's Jacobian, orientation kept).
     Called after every physics step while it is one of the simulation's observers.
     """
 
-    def __init__(self, robot: Robot, arm: Embodiment, touching) -> None:
-        self._robot = robot
+    def __init__(self, robot: Robot, arm: Embodiment, touching, follow: float) -> None:
         self._arm = arm
         self._touching = touching
+        self._follow = follow
+        model = robot.sim.model
+        self._site = model.site(arm.end_effector).id
+        self._dofs = [int(model.jnt_dofadr[model.joint(joint).id]) for joint in arm.joints]
         self._touched = False
 
     def __call__(self, sim) -> None:
-        if not self._touched and self._touching() >= _TOUCH:
-            self._touched = True
-            sim.set_targets(dict(zip(self._arm.actuators, sim.joint_pos(self._arm.joints), strict=True)))
+        if self._touched or self._touching() < _TOUCH:
+            return
+        self._touched = True
+        jacp, jacr = np.zeros((3, sim.model.nv)), np.zeros((3, sim.model.nv))
+        mujoco.mj_jacSite(sim.model, sim.data, jacp, jacr, self._site)
+        jacobian = np.vstack([jacp, jacr])[:, self._dofs]
+        push = np.linalg.lstsq(jacobian, [0, 0, -self._follow, 0, 0, 0], rcond=None)[0]
+        now = sim.joint_pos(self._arm.joints)
+        sim.set_targets(dict(zip(self._arm.actuators, now + push, strict=True)))
 
     def touched(self) -> bool:
         """Whether the hand has touched something."""

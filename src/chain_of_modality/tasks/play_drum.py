@@ -9,7 +9,9 @@ Objects:
     ``drum_skin_slide``, a stiff spring that gives under a strike).
 
 Success:
-    The drum is heard with the beat's pattern of loud and soft hits, in order.
+    The drum is heard with the beat's pattern of loud and soft hits, in order. On a robot: each
+    strike is a dip of the skin (dips less than 0.1 s apart are one strike, a bounce), loud if the
+    skin gives at least ``LOUD_DIP``, soft if less; the heard letters must be the beat.
 
 Demonstration:
     The striking hand waits above the skin, lifts higher before a loud hit, swings down, and
@@ -20,10 +22,12 @@ Control parameters:
 
 Version history:
     v1: first version.
+    v2: robot trials (the skin's dip as loudness), reference beat, trial scenes and oracle.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -37,7 +41,16 @@ from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
 from chain_of_modality.synth.demonstrator import mirror
 from chain_of_modality.synth.performance import Performance
 from chain_of_modality.tasks import scene
-from chain_of_modality.tasks.base import Override, Task, Variation, VariationError, choose_str, task_name
+from chain_of_modality.tasks.base import (
+    Outcome,
+    Override,
+    RobotTask,
+    Task,
+    Variation,
+    VariationError,
+    choose_str,
+    task_name,
+)
 from chain_of_modality.tasks.scene import Distractor
 
 BEAT_LENGTHS = (2, 8)
@@ -230,6 +243,129 @@ def perform(variation: PlayDrumVariation, rng: np.random.Generator) -> Performan
     return script.finish(plan)
 
 
+_REFERENCE_SEED = 5
+# Both arms strike their own half of the skin: the drum stays where each reaches pointing down.
+_TRIAL_X = (-0.08, 0.08)  # [m]
+_TRIAL_Y = (0.5, 0.65)  # [m]
+# A ViperX pointing down reaches 0.535 m from its shoulder (7.9 cm above its base): a tall drum at the
+# far corners puts the start of a strike (10 cm above the skin, half a radius in from the centre) out.
+_REACH = 0.535  # [m]
+_SHOULDER_Z = 0.079  # [m]
+_STRIKE_START = 0.1  # [m]
+_LAYOUT_TRIES = 50
+LOUD_DIP = 0.0043
+"""[m] skin dip from which a strike is loud: about a force-50 ``Hit``'s, between the tiers. Measured on
+both arms over 36 trial drums: light hits (18-23) dip 2.1-2.8 mm, firm ones (81-92) 5.3-6.7 mm; single
+hits of force 33 dip at most 3.6 mm, of 67 at least 4.6 mm."""
+_STRUCK_DIP = 0.001  # [m] a strike begins (at rest the skin sags 0.2 mm; the lightest strike dips 1.8 mm)
+_RELEASED_DIP = 0.0005  # [m] ... and ends
+_BOUNCE = 0.1  # [s] a dip this soon after the last one is the same strike bouncing
+
+
+def reference() -> PlayDrumVariation:
+    """A four-hit beat, loud and soft, both hands taking turns."""
+    rng = np.random.default_rng(_REFERENCE_SEED)
+    return trial_variation(sample_variation(rng, beat="LSSL", hands="both"), rng, False)
+
+
+def trial_variation(
+    variation: PlayDrumVariation, rng: np.random.Generator, unseen: bool
+) -> PlayDrumVariation:
+    """The same beat, hands, forces and tempo; a new drum (size, colour) placed where both arms reach."""
+    del unseen  # drums have no unseen kinds
+    for _ in range(_LAYOUT_TRIES):
+        radius = round(float(rng.uniform(0.1, 0.13)), 4)
+        height = round(float(rng.uniform(0.15, 0.22)), 4)
+        ((x, y),) = scene.sample_positions(rng, [radius + 0.03], (_TRIAL_X, _TRIAL_Y), scene.ROBOT_BASE_DISCS)
+        if _both_reach(x, y, radius, height):
+            break
+    else:
+        raise VariationError("cannot place a drum where both arms reach its skin")
+    return dataclasses.replace(
+        variation,
+        radius=radius,
+        height=height,
+        shell_rgba=_SHELL_COLOURS[int(rng.integers(len(_SHELL_COLOURS)))],
+        x=round(x, 4),
+        y=round(y, 4),
+        distractors=(),
+    )
+
+
+def _both_reach(x: float, y: float, radius: float, height: float) -> bool:
+    """Whether each arm reaches the start of its strike, above its own half of the skin."""
+    for base_x, base_y, _ in scene.ROBOT_BASE_DISCS:
+        start = np.array([x + np.sign(base_x) * radius / 2, y, height + _STRIKE_START])
+        if np.linalg.norm(start - [base_x, base_y, _SHOULDER_Z]) > _REACH:
+            return False
+    return True
+
+
+class DrumJudge:
+    """Hears the drum from its skin's slide every physics step: each strike's dip, peak force, striker."""
+
+    def __init__(self, variation: PlayDrumVariation, sim) -> None:
+        self._beat = variation.beat
+        self._adr = sim.model.joint("drum_skin_slide").qposadr[0]
+        self._skin = sim.subtree(["drum_skin"])
+        self._rest = frozenset(range(sim.model.nbody)) - sim.subtree(["drum"])
+        self._open: dict | None = None
+        self._released = -math.inf
+        self.strikes: list[dict] = []
+        sim.observers.append(self)
+
+    def __call__(self, sim) -> None:
+        """Watch the skin after one physics step (a brief strike lasts a few dozen of them)."""
+        dip = -float(sim.data.qpos[self._adr])
+        strike = self._open
+        if strike is None and dip > _STRUCK_DIP:
+            if self.strikes and sim.time - self._released < _BOUNCE:
+                strike = self.strikes[-1]
+            else:
+                strike = {"time": round(sim.time, 3), "by": self._striker(sim), "dip_mm": 0.0, "newtons": 0.0}
+                self.strikes.append(strike)
+            self._open = strike
+        if strike is None:
+            return
+        strike["dip_mm"] = max(strike["dip_mm"], round(dip * 1000, 2))
+        strike["newtons"] = max(strike["newtons"], round(sim.contact_force(self._skin, self._rest), 2))
+        if dip < _RELEASED_DIP:
+            self._open = None
+            self._released = sim.time
+
+    def _striker(self, sim) -> str | None:
+        """The body that touches the skin (a robot's finger), if any."""
+        model, contacts = sim.model, sim.data.contact
+        for geom1, geom2 in zip(
+            contacts.geom1[: sim.data.ncon], contacts.geom2[: sim.data.ncon], strict=True
+        ):
+            bodies = {int(model.geom_bodyid[geom1]), int(model.geom_bodyid[geom2])}
+            if bodies & self._skin and bodies & self._rest:
+                return model.body(next(iter(bodies & self._rest))).name
+        return None
+
+    def outcome(self) -> Outcome:
+        """Success: the strikes heard, loud or soft by the skin's dip, are the beat's letters in order."""
+        heard = "".join("L" if s["dip_mm"] >= LOUD_DIP * 1000 else "S" for s in self.strikes)
+        dips = ", ".join(f"{s['dip_mm']:g}" for s in self.strikes) or "none"
+        return Outcome(
+            heard == self._beat,
+            f"heard {heard or 'nothing'} (skin dips {dips} mm, loud from {LOUD_DIP * 1000:g}); "
+            f"needed {self._beat}",
+            {"strikes": self.strikes, "heard": heard, "beat": self._beat},
+        )
+
+
+def oracle(variation: PlayDrumVariation) -> str:
+    """One Hit per beat letter, in order, by its hand, with its force."""
+    lines = ["from skills import Hit"]
+    lines += [
+        f"Hit({arm!r}, 'drum', {force:g})  # {letter}"
+        for arm, force, letter in zip(variation.arms, variation.forces, variation.beat, strict=True)
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def _default_mode(rng: np.random.Generator) -> str:
     roll = rng.random()
     return "right" if roll < 0.5 else ("both" if roll < 0.85 else "left")
@@ -251,4 +387,5 @@ TASK = Task(
     add_objects=add_objects,
     ground_truth_plan=ground_truth_plan,
     perform=perform,
+    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=DrumJudge, oracle=oracle),
 )
