@@ -29,6 +29,27 @@ app = typer.Typer(
 _out = Console(highlight=False, soft_wrap=True)
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
 
+# Options several commands share, declared once.
+VlmOption = Annotated[
+    str, typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE.")
+]
+BaseUrlOption = Annotated[
+    str | None, typer.Option("--base-url", help="OpenAI-compatible server, e.g. http://127.0.0.1:8000/v1.")
+]
+NoCacheOption = Annotated[bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")]
+TimeoutOption = Annotated[
+    float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
+]
+JsonLastOption = Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")]
+WorkersOption = Annotated[int, typer.Option("--workers", min=1, help="Processes running units.")]
+ExecutorOption = Annotated[str, typer.Option("--executor", help="local (processes) or ray.")]
+FindVlmOption = Annotated[
+    str | None,
+    typer.Option(
+        "--find-vlm", help="A model gives Find its boxes (openai:M, ...); default: the segmentation."
+    ),
+]
+
 _AUDIO_SUFFIXES = {".wav", ".flac", ".mp3", ".ogg", ".m4a", ".aac", ".mp4", ".mov", ".mkv", ".webm", ".avi"}
 
 
@@ -232,14 +253,8 @@ def _default_cache() -> Path:
 @app.command()
 def analyze(
     demo: Annotated[Path, typer.Argument(help="Demo folder to analyse.")],
-    vlm: Annotated[
-        str,
-        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
-    ] = "builtin",
-    base_url: Annotated[
-        str | None,
-        typer.Option("--base-url", help="OpenAI-compatible server, e.g. http://127.0.0.1:8000/v1."),
-    ] = None,
+    vlm: VlmOption = "builtin",
+    base_url: BaseUrlOption = None,
     strategy: Annotated[
         str, typer.Option("--strategy", help="com, merged, merged-sep, sep-merged or sep-sep.")
     ] = "com",
@@ -257,18 +272,14 @@ def analyze(
         str, typer.Option("--frame-selection", help="even, or at force-event boundaries (events).")
     ] = "even",
     out: Annotated[Path | None, typer.Option("-o", "--out", help="Write the plan as plan.json here.")] = None,
-    no_cache: Annotated[
-        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
-    ] = False,
+    no_cache: NoCacheOption = False,
     record: Annotated[
         Path | None,
         typer.Option("--record", help="Append every request and reply to this JSONL (for replay:)."),
     ] = None,
-    timeout: Annotated[
-        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
-    ] = 120.0,
+    timeout: TimeoutOption = 120.0,
     max_retries: Annotated[int, typer.Option("--max-retries", min=0, help="Retries of a failed call.")] = 4,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+    as_json: JsonLastOption = False,
 ) -> None:
     """Analyse a demonstration by Chain-of-Modality (or a baseline) and print the stages and the plan."""
     from chain_of_modality.demo.folder import load_demo
@@ -469,7 +480,7 @@ def codegen(
             "--vlm", help="builtin (the compiler), openai:MODEL, gemini:MODEL, anthropic:MODEL, replay:F."
         ),
     ] = "builtin",
-    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    base_url: BaseUrlOption = None,
     analysis: Annotated[
         Path | None,
         typer.Option("--analysis", help="analysis.json of com run: stage analyses for the model."),
@@ -477,12 +488,8 @@ def codegen(
     out: Annotated[
         Path | None, typer.Option("-o", "--out", help="Write the program here (default: print it).")
     ] = None,
-    no_cache: Annotated[
-        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
-    ] = False,
-    timeout: Annotated[
-        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
-    ] = 120.0,
+    no_cache: NoCacheOption = False,
+    timeout: TimeoutOption = 120.0,
 ) -> None:
     """Write a robot program for a plan: folded loops, Find and Move_to where a skill needs them."""
     from chain_of_modality._atomic import write_text_atomic
@@ -543,14 +550,9 @@ def execute(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")] = 0,
     unseen: Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")] = False,
     video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
-    find_vlm: Annotated[
-        str | None,
-        typer.Option(
-            "--find-vlm", help="A model gives Find its boxes (openai:M, ...); default: the segmentation."
-        ),
-    ] = None,
+    find_vlm: FindVlmOption = None,
     base_url: Annotated[str | None, typer.Option("--base-url", help="Server of --find-vlm's model.")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+    as_json: JsonLastOption = False,
 ) -> None:
     """Run a program in randomised scenes of a task (in a sandbox) and print success per trial."""
     from chain_of_modality.tasks import get_task
@@ -583,11 +585,8 @@ def run(
         str | None,
         typer.Option("--task", help="Scene to run in (default: the task in the demo's synth.json)."),
     ] = None,
-    vlm: Annotated[
-        str,
-        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
-    ] = "builtin",
-    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    vlm: VlmOption = "builtin",
+    base_url: BaseUrlOption = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot to run on.")] = "aloha",
     trials: Annotated[int, typer.Option("--trials", min=1, help="Randomised scenes to run in.")] = 1,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")] = 0,
@@ -595,19 +594,10 @@ def run(
     out: Annotated[
         Path | None, typer.Option("--out", help="Result folder: plan, program, outcome, video.")
     ] = None,
-    find_vlm: Annotated[
-        str | None,
-        typer.Option(
-            "--find-vlm", help="A model gives Find its boxes (openai:M, ...); default: the segmentation."
-        ),
-    ] = None,
-    no_cache: Annotated[
-        bool, typer.Option("--no-cache", help="Do not read or write the reply cache.")
-    ] = False,
-    timeout: Annotated[
-        float, typer.Option("--timeout", min=1.0, help="Time limit of one model call, in seconds.")
-    ] = 120.0,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object as the last line.")] = False,
+    find_vlm: FindVlmOption = None,
+    no_cache: NoCacheOption = False,
+    timeout: TimeoutOption = 120.0,
+    as_json: JsonLastOption = False,
 ) -> None:
     """Learn a program from one demonstration and run it on the robot: analyse, write code, execute."""
     from chain_of_modality.demo.folder import load_demo
@@ -685,22 +675,19 @@ def bench_analysis(
     ] = "all,image,no-image,no-force,no-hand",
     n: Annotated[int, typer.Option("--n", min=1, help="Demos a task.")] = 10,
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="Analyses a demo and method.")] = 3,
-    vlm: Annotated[
-        str,
-        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
-    ] = "builtin",
-    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    vlm: VlmOption = "builtin",
+    base_url: BaseUrlOption = None,
     seed: Annotated[
         int, typer.Option("--seed", help="Seed of each task's first demo; demo i uses seed + i.")
     ] = 0,
     noise: Annotated[Noise, typer.Option("--noise", help="Sensor noise of the demos.")] = Noise.medium,
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes running units.")] = 1,
-    executor: Annotated[str, typer.Option("--executor", help="local (processes) or ray.")] = "local",
+    workers: WorkersOption = 1,
+    executor: ExecutorOption = "local",
     out: Annotated[
         Path | None,
         typer.Option("--out", help="Run folder; rerun with it to resume (default: bench-runs/analysis-VLM)."),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as one JSON object, last.")] = False,
+    as_json: JsonLastOption = False,
 ) -> None:
     """Table I: plan accuracy/similarity of each strategy and modality set on N synthetic demos a task."""
     from chain_of_modality.bench.analysis import (
@@ -711,13 +698,10 @@ def bench_analysis(
         table_sections,
     )
 
-    def names(text: str) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
-
     spec = AnalysisBench(
-        tasks=default_tasks() if tasks.strip() == "all" else names(tasks),
-        strategies=names(strategies),
-        modality_sets=names(modalities),
+        tasks=default_tasks() if tasks.strip() == "all" else _names(tasks),
+        strategies=_names(strategies),
+        modality_sets=_names(modalities),
         n=n,
         repeats=repeats,
         vlm=vlm,
@@ -731,7 +715,7 @@ def bench_analysis(
             "builtin: one deterministic reasoner whatever the strategy, so the strategy axis and the "
             "repeats collapse: running the modality rows once each"
         )
-    run_dir = out or Path("bench-runs") / f"analysis-{vlm.replace(':', '-').replace('/', '-')}"
+    run_dir = out or _bench_dir("analysis", vlm)
     rows = _run_bench(
         lambda pool, progress: run_analysis_bench(spec, run_dir, pool, progress=progress),
         run_dir,
@@ -752,22 +736,19 @@ def bench_robot(
     trials: Annotated[
         int, typer.Option("--trials", min=1, help="Trial scenes a task, robot and program.")
     ] = 20,
-    vlm: Annotated[
-        str,
-        typer.Option("--vlm", help="builtin, openai:MODEL, gemini:MODEL, anthropic:MODEL or replay:FILE."),
-    ] = "builtin",
-    base_url: Annotated[str | None, typer.Option("--base-url", help="OpenAI-compatible server URL.")] = None,
+    vlm: VlmOption = "builtin",
+    base_url: BaseUrlOption = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the demonstrations and the trial scenes.")] = 0,
     noise: Annotated[
         Noise, typer.Option("--noise", help="Sensor noise of the demonstrations.")
     ] = Noise.medium,
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes running units.")] = 1,
-    executor: Annotated[str, typer.Option("--executor", help="local (processes) or ray.")] = "local",
+    workers: WorkersOption = 1,
+    executor: ExecutorOption = "local",
     out: Annotated[
         Path | None,
         typer.Option("--out", help="Run folder; rerun with it to resume (default: bench-runs/robot-VLM)."),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as one JSON object, last.")] = False,
+    as_json: JsonLastOption = False,
 ) -> None:
     """Table II: robot success of the learned programs beside the hand-written oracles, per task and robot."""
     from chain_of_modality.bench.robot import (
@@ -778,12 +759,9 @@ def bench_robot(
         table_sections,
     )
 
-    def names(text: str) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
-
     spec = RobotBench(
-        tasks=default_tasks() if tasks.strip() == "all" else names(tasks),
-        robots=names(robots),
+        tasks=default_tasks() if tasks.strip() == "all" else _names(tasks),
+        robots=_names(robots),
         trials=trials,
         vlm=vlm,
         base_url=base_url,
@@ -791,7 +769,7 @@ def bench_robot(
         noise=noise.value,
         cache_path=None if vlm == "builtin" else str(_default_cache()),
     )
-    run_dir = out or Path("bench-runs") / f"robot-{vlm.replace(':', '-').replace('/', '-')}"
+    run_dir = out or _bench_dir("robot", vlm)
     rows = _run_bench(
         lambda pool, progress: run_robot_bench(spec, run_dir, pool, progress=progress),
         run_dir,
@@ -799,6 +777,16 @@ def bench_robot(
         workers,
     )
     _print_bench(caption(spec), table_sections(spec, rows), run_dir, rows, as_json)
+
+
+def _names(text: str) -> tuple[str, ...]:
+    """Comma-separated names, stripped, each once, in order."""
+    return tuple(dict.fromkeys(name.strip() for name in text.split(",") if name.strip()))
+
+
+def _bench_dir(kind: str, vlm: str) -> Path:
+    """The default run folder of a benchmark: ``bench-runs/KIND-VLM``."""
+    return Path("bench-runs") / f"{kind}-{vlm.replace(':', '-').replace('/', '-')}"
 
 
 def _run_bench(run, run_dir: Path, executor: str, workers: int):

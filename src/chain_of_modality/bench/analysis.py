@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from chain_of_modality._atomic import write_text_atomic
-from chain_of_modality.bench.executor import Executor, Unit, run_units
+from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
 from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning.analyze import BUILTIN
@@ -206,6 +206,18 @@ def demo_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
     ]
 
 
+def analysis_key(task: str, index: int, strategy: str, modalities: str, repeat: int) -> dict[str, Any]:
+    """The store key of one analysis."""
+    return {
+        "unit": "analysis",
+        "task": task,
+        "index": index,
+        "strategy": strategy,
+        "modalities": modalities,
+        "repeat": repeat,
+    }
+
+
 def analysis_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
     """One unit an analysis: demo x method x repeat, a demo's units next to each other."""
     units = []
@@ -213,14 +225,7 @@ def analysis_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
         for index in range(bench.n):
             for strategy, modalities in bench.methods():
                 for repeat in range(bench.effective_repeats):
-                    key = {
-                        "unit": "analysis",
-                        "task": task,
-                        "index": index,
-                        "strategy": strategy,
-                        "modalities": modalities,
-                        "repeat": repeat,
-                    }
+                    key = analysis_key(task, index, strategy, modalities, repeat)
                     payload = {
                         **key,
                         "demo": str(demo_path(run_dir, task, index)),
@@ -257,16 +262,7 @@ def run_analysis_bench(
     with BenchRun(run_dir, "analysis", bench.fixed_options(), bench.growing_options()) as run:
         demos, analyses = demo_units(bench, run_dir), analysis_units(bench, run_dir)
         total = sum(unit.key not in run.store for unit in (*demos, *analyses))
-        done = 0
-
-        def advance(unit: Unit, result: Any) -> None:
-            nonlocal done
-            done += 1
-            if progress is not None:
-                progress(done, total)
-
-        if progress is not None:
-            progress(0, total)
+        advance = UnitCounter(total, progress)
         run_units(demos, _DEMO_WORKER, run.store, executor, progress=advance)
         run_units(analyses, _ANALYSIS_WORKER, run.store, executor, progress=advance)
         rows = summarize(bench, run.store)
@@ -287,14 +283,7 @@ def summarize(bench: AnalysisBench, store: ResultStore) -> list[Row]:
             results = []
             for index in range(bench.n):
                 for repeat in range(bench.effective_repeats):
-                    key = {
-                        "unit": "analysis",
-                        "task": task,
-                        "index": index,
-                        "strategy": strategy,
-                        "modalities": modalities,
-                        "repeat": repeat,
-                    }
+                    key = analysis_key(task, index, strategy, modalities, repeat)
                     if key not in store:
                         raise BenchError(f"the analysis {key} has not run yet: resume the run")
                     results.append(store.get(key))

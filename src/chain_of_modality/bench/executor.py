@@ -222,6 +222,26 @@ def run_units(
     return ran
 
 
+class UnitCounter:
+    """Counts finished units for a ``progress(done, total)`` callback, over several ``run_units`` calls.
+
+    Args:
+        total: the units the run will finish.
+        progress: the callback, or None; it is called with ``(0, total)`` at once.
+    """
+
+    def __init__(self, total: int, progress: Callable[[int, int], None] | None) -> None:
+        self.done, self.total, self._progress = 0, total, progress
+        if progress is not None:
+            progress(0, total)
+
+    def __call__(self, unit: Unit, result: Any) -> None:
+        """One more unit done (``run_units``' progress signature)."""
+        self.done += 1
+        if self._progress is not None:
+            self._progress(self.done, self.total)
+
+
 def _describe(key: dict[str, Any]) -> str:
     return "unit " + ", ".join(f"{name}={value}" for name, value in key.items())
 

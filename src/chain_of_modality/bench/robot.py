@@ -11,6 +11,7 @@ exactly as ``com execute`` runs it; success is the task's physics check.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Callable, Sequence
@@ -20,7 +21,7 @@ from typing import Any
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.bench.analysis import NOISES, demo_path, process_backend
-from chain_of_modality.bench.executor import Executor, Unit, run_units
+from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
 from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning.analyze import BUILTIN
@@ -106,13 +107,7 @@ class Row:
 
     def to_json(self) -> dict[str, Any]:
         """The row as ``--json`` prints it."""
-        return {
-            "kind": self.kind,
-            "task": self.task,
-            "robot": self.robot,
-            "trials": self.trials,
-            "successes": self.successes,
-        }
+        return dataclasses.asdict(self)
 
 
 def run_robot_bench(
@@ -156,16 +151,7 @@ def run_robot_bench(
         ]
         pending = sum(unit.key not in run.store for unit in (*demos, *programs))
         total = pending + sum({"unit": "trial", **key} not in run.store for key in _trial_keys(bench))
-        done = 0
-
-        def advance(unit: Unit, result: Any) -> None:
-            nonlocal done
-            done += 1
-            if progress is not None:
-                progress(done, total)
-
-        if progress is not None:
-            progress(0, total)
+        advance = UnitCounter(total, progress)
         run_units(demos, _DEMO_WORKER, run.store, executor, progress=advance)
         run_units(programs, _PROGRAM_WORKER, run.store, executor, progress=advance)
         run_units(_trial_units(bench, run.store), _TRIAL_WORKER, run.store, executor, progress=advance)
