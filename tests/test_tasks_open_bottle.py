@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from chain_of_modality.tasks import VariationError, get_task
-from chain_of_modality.tasks.open_bottle import BOTTLE_TYPES, SEEN_BOTTLE, THREAD_PITCH
+from chain_of_modality.tasks.open_bottle import BOTTLE_TYPES, SEEN_BOTTLE, THREAD_PITCH, thread_torque
 from chain_of_modality.tasks.scene import table_spec
 
 TASK = get_task("open_bottle")
@@ -77,11 +77,14 @@ def test_cap_sits_on_the_neck_and_its_thread_lifts_it(bottle: int) -> None:
     assert model.jnt_range[model.joint("cap_hinge").id][1] == pytest.approx(
         math.radians(variation.open_angle)
     )
-    # Unscrew the cap with a torque on its hinge, then let go: the thread lifts it with the turn.
+    # Half the thread's friction torque hardly creeps; twice it unscrews the cap, then let go: the
+    # thread lifts it with the turn.
     hinge = model.joint("cap_hinge").dofadr[0]
-    for k in range(400):
-        data.qfrc_applied[hinge] = 0.03 if k < 250 else 0.0
+    for k in range(650):
+        data.qfrc_applied[hinge] = thread_torque(kind) * (0.5 if k < 250 else 2.0 if k < 500 else 0.0)
         mujoco.mj_step(model, data)
+        if k == 249:
+            assert data.joint("cap_hinge").qpos[0] < math.radians(2)
     turned = data.joint("cap_hinge").qpos[0]
     assert turned > 1.0
     assert data.joint("cap_slide").qpos[0] == pytest.approx(THREAD_PITCH * turned / (2 * math.pi), abs=3e-4)

@@ -23,7 +23,7 @@ from chain_of_modality.robot.motion import (
     side_on,
     top_down,
 )
-from chain_of_modality.robot.perception import Location
+from chain_of_modality.robot.perception import CAMERA, Location
 from chain_of_modality.robot.world import Robot
 
 HOVER = 0.06
@@ -36,6 +36,8 @@ _GRIPPER_TIME = 0.6  # [s] for the fingers to close or open
 _TOP_GRIP_DEPTH = 0.012  # [m] the pads' centre below an object's top in a grasp from above
 _SIDE_GRIP_HEIGHT = 0.45  # share of an object's height where a side grasp holds it
 _SIDE_APPROACH = 0.08  # [m] a side grasp starts this far back from the object
+_ROUND_WIDTH = 0.065  # [m] an object up to this wide and as wide as long is grasped at any yaw
+_ROUND_TOLERANCE = 0.12  # share by which its seen width and length may differ
 _AT_OBJECT = 0.015  # [m] the hand is already at an object when its pads are this close to the grasp point
 
 
@@ -98,19 +100,33 @@ def _approach_top(robot: Robot, arm: Embodiment, location: Location) -> None:
     point = np.array([middle[0], middle[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
     if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
         return
-    across = np.arctan2(location.axis[1], location.axis[0]) + np.pi / 2  # close across the long axis
-    default = top_down(robot, arm)
-    closing = _closing_axis(default)
-    yaw = _wrap_half_turn(across - np.arctan2(closing[1], closing[0]))
-    orientation = top_down(robot, arm, yaw)
+    orientation = top_down(robot, arm, 0.0 if _round(location) else _across_yaw(robot, arm, location))
     open_gripper(robot, arm)
     move_to_pose(robot, arm, point + [0, 0, HOVER], orientation)
     move_linear(robot, arm, point, orientation)
 
 
+def _across_yaw(robot: Robot, arm: Embodiment, location: Location) -> float:
+    """The hand's yaw that closes the fingers across the object's long axis."""
+    across = np.arctan2(location.axis[1], location.axis[0]) + np.pi / 2
+    closing = _closing_axis(top_down(robot, arm))
+    return _wrap_half_turn(across - np.arctan2(closing[1], closing[0]))
+
+
+def _round(location: Location) -> bool:
+    """Whether the object is as wide as long and small: the fingers may close across it any way.
+
+    Its long axis is then noise, and the hand keeps its natural yaw (the wrist mid-range, room to
+    twist half a turn either way). A long object lying diagonally also has a square extent, but
+    the objects grasped from above that are so long do not fit ``_ROUND_WIDTH``.
+    """
+    width = (location.high - location.low)[:2]
+    return width.max() <= _ROUND_WIDTH and width.min() >= (1 - _ROUND_TOLERANCE) * width.max()
+
+
 def _approach_side(robot: Robot, arm: Embodiment, location: Location) -> None:
     """From the arm's side, horizontally, at ``_SIDE_GRIP_HEIGHT`` of the object's height."""
-    middle = _middle(location)
+    middle = _covered_middle(robot, location)
     point = np.array([middle[0], middle[1], location.high[2] * _SIDE_GRIP_HEIGHT])
     if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
         return
@@ -133,6 +149,23 @@ def _middle(location: Location) -> np.ndarray:
     twisted cap to rub round in the fingers.
     """
     return (location.low + location.high) / 2
+
+
+def _covered_middle(robot: Robot, location: Location) -> np.ndarray:
+    """The axis of an upright object whose top is hidden (a wide cap on a jar).
+
+    The camera then sees only the side facing it: the seen extent is the full width across the
+    line of sight but half of it along, so the middle is off the axis by up to a radius. Along the
+    horizontal axis nearer the line of sight, the axis lies half the width back from the face
+    towards the camera; across it, in the middle.
+    """
+    middle = _middle(location)
+    towards = robot.sim.data.cam(CAMERA).xpos[:2] - middle[:2]
+    along = int(abs(towards[1]) > abs(towards[0]))
+    half_width = (location.high - location.low)[1 - along] / 2
+    face = location.high[along] if towards[along] > 0 else location.low[along]
+    middle[along] = face - np.sign(towards[along]) * half_width
+    return middle
 
 
 def lift(robot: Robot, arm: Embodiment, height: float = LIFT_HEIGHT) -> None:

@@ -23,6 +23,9 @@ TWIST_SPEED = 1.5
 
 _MIN_VERTICAL = math.cos(math.radians(45))  # the wrist's axis must be within 45 deg of vertical
 _MIN_TWIST_TIME = 0.3  # [s]
+# [rad] a turn ending this little past the wrist's limit stops at the limit: the joint's range is a
+# hair under a half turn either way of its middle, where a hand grasping a round object sits
+_LIMIT_SLACK = math.radians(8)
 
 
 class TwistLimitError(RobotError):
@@ -38,7 +41,8 @@ def twist(robot: Robot, arm: Embodiment, direction: str, angle: float) -> None:
 
     Raises:
         TwistOrientationError: the wrist's axis is more than 45 deg from vertical.
-        TwistLimitError: the turn would end past the wrist's joint limit (checked before moving).
+        TwistLimitError: the turn would end more than ``_LIMIT_SLACK`` (8 deg) past the wrist's
+            joint limit (checked before moving); one ending closer to it stops at the limit.
     """
     model, data = robot.sim.model, robot.sim.data
     joint = model.joint(arm.joints[-1])
@@ -54,7 +58,9 @@ def twist(robot: Robot, arm: Embodiment, direction: str, angle: float) -> None:
     start = float(targets[-1])
     goal = start + about_z * math.copysign(math.radians(angle), vertical)
     low, high = (float(v) for v in joint.range)
-    if not low <= goal <= high:
+    if low - _LIMIT_SLACK <= goal <= high + _LIMIT_SLACK:
+        goal = min(max(goal, low), high)  # a half turn from the wrist's middle ends at its stop
+    else:
         room = math.degrees(high - start if goal > high else start - low)
         raise TwistLimitError(
             f"Twist {direction} by {angle:g} deg would take the {arm.name} wrist past its joint limit: "

@@ -13,8 +13,9 @@ Objects:
     constraint), so the cap rises as it turns. A mark on the cap's top shows its rotation.
 
 Success:
-    The cap has turned by the variation's ``open_angle`` (twists x twist angle): the thread is
-    then undone.
+    The cap has turned off its thread: by the variation's ``open_angle`` (twists x twist angle)
+    but the last ``LOOSE_SHARE`` of a twist, which turns a cap already free (a person's hand
+    overturns it, a robot's fingers give a little on each twist); the bottle still upright.
 
 Demonstration:
     Both hands rest on the table; the holding hand reaches and grips the bottle's body, the
@@ -24,12 +25,29 @@ Demonstration:
 Control parameters:
     the number of twists (1-5), the twist angle, the grip forces, which hand twists.
 
+Physics (the robot's trials):
+    The thread (hinge ``cap_hinge`` coupled to ``cap_slide``) turns only counterclockwise: its
+    range starts where the cap sits, so a clockwise twist runs into the closed end. Force budget:
+    a grip of ``F = 2 + 28 * force / 100`` N per finger (``robot.skills.gripper_force``) is 7-10.4
+    N for the demonstrations' light efforts (18-30), 13.2-18.8 N for medium (40-60), 23-28.6 N
+    for firm (75-95); two fingers carry a torque ``mu * 2 * F * r`` on a cap or bottle of radius
+    ``r``. The thread's friction torque is what ``THREAD_SLIP_GRIP`` (12 N, between light and
+    medium) carries on the cap (``mu`` 1.5; the water cap: 0.59 N m), so a light grip slips round
+    the cap and a medium or firm one turns it; measured on one 120 deg twist (firm hold), efforts
+    15, 25, 30 turn the cap by 2, 6, 30 deg, efforts 45, 60, 85 by 114, 118, 118 deg. The bottle's
+    friction coefficient is chosen so that ``HOLD_SLIP_GRIP`` (18 N, between light and firm; the
+    demonstrations always hold firmly) carries the same torque at the bottle's radius: a hold of
+    effort 25 lets the bottle turn with the cap (103 deg of the 120, the cap 15), the firm one
+    keeps it within a few degrees. The cap's ridges are drawn, not felt.
+
 Version history:
     v1: first version.
+    v2: the robot's trials: thread friction against the grip, elliptic friction cones.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -43,7 +61,16 @@ from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
 from chain_of_modality.synth.demonstrator import mirror
 from chain_of_modality.synth.performance import Performance
 from chain_of_modality.tasks import scene
-from chain_of_modality.tasks.base import Override, Task, Variation, VariationError, choose_int, task_name
+from chain_of_modality.tasks.base import (
+    Outcome,
+    Override,
+    RobotTask,
+    Task,
+    Variation,
+    VariationError,
+    choose_int,
+    task_name,
+)
 from chain_of_modality.tasks.scene import Distractor
 
 THREAD_PITCH = 0.004
@@ -107,23 +134,40 @@ BOTTLE_TYPES: tuple[BottleType, ...] = (
                (0.95, 0.85, 0.2, 1), (0.1, 0.1, 0.1, 1), (0.12, 0.12, 0.12, 1), 0.65),
     BottleType("milk", "round", 0.031, 0.14, 0.045, 0.02, 0.015, 0.023, 0.016,
                (0.95, 0.95, 0.93, 1), (0.2, 0.5, 0.9, 1), (0.2, 0.7, 0.3, 1), 0.9),
-    BottleType("jar", "jar", 0.03, 0.1, 0.0, 0.027, 0.008, 0.029, 0.018,
+    BottleType("jar", "jar", 0.03, 0.1, 0.0, 0.027, 0.02, 0.029, 0.018,
                (0.6, 0.38, 0.2, 1), (0.95, 0.9, 0.7, 1), (0.85, 0.75, 0.3, 1), 0.5),
-    BottleType("wine", "round", 0.031, 0.17, 0.06, 0.012, 0.06, 0.0135, 0.02,
+    BottleType("wine", "round", 0.031, 0.14, 0.04, 0.012, 0.035, 0.0135, 0.02,
                (0.1, 0.3, 0.15, 1), (0.95, 0.92, 0.85, 1), (0.8, 0.65, 0.2, 1), 0.9),
 )  # fmt: skip
 """The seven bottles: type 0 is seen in the demonstrations, 1-6 are unseen.
 
 Every body and cap is at most 62 mm across, so that the ViperX gripper (70 mm open) can hold the
-bottle from the side and the cap from above.
+bottle from the side and the cap from above; none is taller than 25 cm, so that a hand pointing
+down reaches over the cap; the neck holds each cap clear of the body's full width, so that the
+fingertips of a hand gripping the cap do not catch the body (a jar's wide lid on a 2 cm neck).
 """
 
 _CAP_RIDGES = 12
-# A cap's own rotational inertia (~1e-6 kg m^2) is so small against the thread's coupling to its
-# slide that the constraint cannot lift it; the thread's rotational resistance, as armature, and a
-# stiffer constraint make the cap rise with the turn.
-_CAP_ARMATURE = 1e-4  # [kg m^2]
+_CAP_FRICTION = 1.5  # the cap's knurled side against the finger pads
+THREAD_SLIP_GRIP = 12.0
+"""[N] per finger: a grip on the cap below this slips on it, the thread's friction is stronger."""
+HOLD_SLIP_GRIP = 18.0
+"""[N] per finger: a holding grip on the bottle below this lets the bottle turn with the cap."""
+# The cap's rotational inertia with the thread's reflected resistance, as armature: the thread's
+# coupling to the slide needs it to lift the cap, and MuJoCo's dry friction creeps under a torque
+# below it in proportion to 1/inertia; with it and a hard friction impedance the creep is ~2 deg/s.
+_BOTTLE_TORSION = 0.01  # [m] torsional friction coefficient of a pad on the bottle
+_CAP_ARMATURE = 1e-3  # [kg m^2]
+_THREAD_FRICTION_SOLIMP = [0.99, 0.99, 0.001, 0.5, 2.0]
 _THREAD_TIME_CONSTANT = 0.004  # [s] (twice the default time step)
+_IMPRATIO = 10.0  # MuJoCo's remedy for grasp slip: elliptic friction cones, stiff friction rows
+LOOSE_SHARE = 0.3
+"""Share of the last twist that turns a cap already off its thread."""
+_UPRIGHT = math.cos(math.radians(20))  # a bottle tilted less than this stands
+_REFERENCE_SEED = 7
+# [m] where the twisting hand, pointing down, reaches over the cap (by the twisting arm), and y
+_TRIAL_X = {"right": (-0.03, 0.04), "left": (-0.04, 0.03)}
+_TRIAL_Y = (0.44, 0.56)
 _BOTTLE_FOOTPRINT = 0.06  # [m] placement radius (bottle plus the holding fingers)
 _HOLD_HEIGHT = 0.45  # share of the body height where the holding hand grips
 _OPEN_GAP = 0.025  # [m] extra finger gap of a hand about to grasp / just released
@@ -220,8 +264,16 @@ def sample_variation(
 
 
 def add_objects(spec: mujoco.MjSpec, variation: OpenBottleVariation) -> None:
-    """Add the bottle with its cap (and the distractors) to a scene."""
+    """Add the bottle with its cap on the thread (and the distractors) to a scene.
+
+    The thread's friction torque is what a two-finger grip of ``THREAD_SLIP_GRIP`` carries on the
+    cap (``thread_torque``), and the bottle's surface is as slippery as lets a grip of
+    ``HOLD_SLIP_GRIP`` just hold that torque (``bottle_friction``). The scene gets elliptic
+    friction cones (a held cap creeps in MuJoCo's pyramidal ones).
+    """
     kind = BOTTLE_TYPES[variation.bottle]
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = _IMPRATIO
     body = spec.worldbody.add_body(name="bottle", pos=[variation.x, variation.y, scene.TABLE_TOP_Z])
     body.add_freejoint(name="bottle_free")
     _add_bottle_body(body, kind)
@@ -234,7 +286,8 @@ def add_objects(spec: mujoco.MjSpec, variation: OpenBottleVariation) -> None:
         type=mujoco.mjtJoint.mjJNT_HINGE,
         axis=[0, 0, 1],
         range=[0, open_angle],
-        frictionloss=0.02,
+        frictionloss=thread_torque(kind),
+        solimp_friction=_THREAD_FRICTION_SOLIMP,
         damping=0.002,
         armature=_CAP_ARMATURE,
     )
@@ -255,6 +308,16 @@ def add_objects(spec: mujoco.MjSpec, variation: OpenBottleVariation) -> None:
     )
     _add_cap(cap, kind)
     scene.add_distractors(spec, variation.distractors)
+
+
+def thread_torque(kind: BottleType) -> float:
+    """The thread's friction torque [N m]: what two fingers on the cap at ``THREAD_SLIP_GRIP`` hold."""
+    return _CAP_FRICTION * 2 * THREAD_SLIP_GRIP * kind.cap_radius
+
+
+def bottle_friction(kind: BottleType) -> float:
+    """The bottle's friction coefficient: a ``HOLD_SLIP_GRIP`` grip just holds the thread's torque."""
+    return thread_torque(kind) / (2 * HOLD_SLIP_GRIP * kind.radius)
 
 
 def ground_truth_plan(variation: OpenBottleVariation) -> TaskPlan:
@@ -331,6 +394,91 @@ def perform(variation: OpenBottleVariation, rng: np.random.Generator) -> Perform
             script.span(index, start, end)
             script.pause()
     return script.finish(plan, stay=(hold,))
+
+
+def reference() -> OpenBottleVariation:
+    """The seen bottle, held firmly by the left hand, opened by the right in three 120 deg twists."""
+    rng = np.random.default_rng(_REFERENCE_SEED)
+    variation = sample_variation(rng, bottle=SEEN_BOTTLE, twists=3, holding_arm="left")
+    return trial_variation(
+        dataclasses.replace(variation, twist_angle=120.0, hold_force=85.0, cap_force=80.0), rng, False
+    )
+
+
+def trial_variation(
+    variation: OpenBottleVariation, rng: np.random.Generator, unseen: bool
+) -> OpenBottleVariation:
+    """The same twists, angle, grips and arms; a new bottle place (and type if ``unseen``)."""
+    bottle = int(rng.integers(SEEN_BOTTLE + 1, len(BOTTLE_TYPES))) if unseen else SEEN_BOTTLE
+    taken = list(scene.ROBOT_BASE_DISCS)
+    region = (_TRIAL_X[variation.twisting_arm], _TRIAL_Y)
+    ((x, y),) = scene.sample_positions(rng, [_BOTTLE_FOOTPRINT], region, taken)
+    distractors = scene.sample_distractors(rng, [*taken, (x, y, _BOTTLE_FOOTPRINT + 0.05)])
+    return dataclasses.replace(
+        variation, bottle=bottle, x=round(x, 4), y=round(y, 4), distractors=distractors
+    )
+
+
+class OpenJudge:
+    """The cap's turn on its thread and the bottle's (followed once per control period) and tilt."""
+
+    def __init__(self, variation: OpenBottleVariation, sim) -> None:
+        self._variation = variation
+        self._sim = sim
+        self._yaw = self._bottle_yaw()
+        self._turned = 0.0  # [rad] the bottle's turn about the vertical so far
+        sim.control_observers.append(self)
+
+    def _bottle_yaw(self) -> float:
+        matrix = self._sim.data.body("bottle").xmat
+        return math.atan2(float(matrix[3]), float(matrix[0]))
+
+    def __call__(self, sim) -> None:
+        """Add the bottle's turn since the last control period (far less than half a turn)."""
+        yaw = self._bottle_yaw()
+        self._turned += (yaw - self._yaw + math.pi) % (2 * math.pi) - math.pi
+        self._yaw = yaw
+
+    def outcome(self) -> Outcome:
+        """Success: the cap off its thread (``LOOSE_SHARE`` short of ``open_angle``), the bottle standing."""
+        data = self._sim.data
+        turned = math.degrees(float(data.joint("cap_hinge").qpos[0]))
+        bottle_turn = math.degrees(self._turned)
+        upright = float(data.body("bottle").xmat[8])
+        needed = self._variation.open_angle - LOOSE_SHARE * self._variation.twist_angle
+        off, standing = turned >= needed, upright >= _UPRIGHT
+        state = "off its thread" if off else "still on"
+        fallen = (
+            ""
+            if standing
+            else f"; the bottle tipped over (tilt {math.degrees(math.acos(min(upright, 1))):.0f} deg)"
+        )
+        return Outcome(
+            off and standing,
+            f"cap turned {turned:.0f} deg of the {needed:.0f} deg that free it ({state}); "
+            f"the bottle turned {bottle_turn:.0f} deg{fallen}",
+            {
+                "cap_turn_deg": round(turned, 1),
+                "needed_deg": round(needed, 1),
+                "bottle_turn_deg": round(bottle_turn, 1),
+                "bottle_upright": round(upright, 3),
+            },
+        )
+
+
+def oracle(variation: OpenBottleVariation) -> str:
+    """Hold the bottle, then a grasp-twist-release-return cycle per twist."""
+    hold, twist = variation.holding_arm, variation.twisting_arm
+    angle = f"{variation.twist_angle:g}"
+    return (
+        "from skills import Grasp, Release, Twist\n"
+        f"Grasp({hold!r}, 'bottle', {variation.hold_force:g})\n"
+        f"for _ in range({variation.twists}):\n"
+        f"    Grasp({twist!r}, 'cap', {variation.cap_force:g})\n"
+        f"    Twist({twist!r}, 'counterclockwise', {angle})\n"
+        f"    Release({twist!r})\n"
+        f"    Twist({twist!r}, 'clockwise', {angle})\n"
+    )
 
 
 def _add_bottle_body(body: mujoco.MjsBody, kind: BottleType) -> None:
@@ -412,6 +560,13 @@ def _add_bottle_body(body: mujoco.MjsBody, kind: BottleType) -> None:
         rgba=body_rgba,
         mass=0.001,
     )
+    # The bottle's own friction rules its contacts (priority over the fingers' and the table's),
+    # with the pads' torsional friction (condim 4), which keeps a tall bottle from tipping about
+    # the fingers' closing axis when the cap's hand pushes its top.
+    for geom in body.geoms:
+        geom.friction = [bottle_friction(kind), _BOTTLE_TORSION, 0.0001]
+        geom.condim = 4
+        geom.priority = 1
 
 
 def _add_cap(cap: mujoco.MjsBody, kind: BottleType) -> None:
@@ -425,8 +580,10 @@ def _add_cap(cap: mujoco.MjsBody, kind: BottleType) -> None:
         pos=[0, 0, h / 2],
         rgba=rgba,
         mass=0.006,
-        friction=[1.5, 0.01, 0.001],
+        friction=[_CAP_FRICTION, 0.01, 0.001],
     )
+    # The ridges are drawn, not felt: as colliding boxes they catch the pads like cams, so that
+    # a light grip carried the cap past the thread's friction.
     for k in range(_CAP_RIDGES):
         a = 2 * math.pi * k / _CAP_RIDGES
         cap.add_geom(
@@ -437,6 +594,8 @@ def _add_cap(cap: mujoco.MjsBody, kind: BottleType) -> None:
             quat=scene.yaw_quat(a),
             rgba=darker,
             mass=0.0001,
+            contype=0,
+            conaffinity=0,
         )
     # A white tab on the top, off the axis, makes the cap's rotation visible.
     mark = [1.0, 1.0, 1.0, 1.0] if sum(kind.cap_rgba[:3]) < 2.4 else [0.1, 0.1, 0.1, 1.0]
@@ -471,4 +630,5 @@ TASK = Task(
     add_objects=add_objects,
     ground_truth_plan=ground_truth_plan,
     perform=perform,
+    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=OpenJudge, oracle=oracle),
 )
