@@ -295,3 +295,43 @@ def test_repeated_grasps_after_letting_go_share_their_median_tier():
         objects += [ObjectFinding(2 * i, "cap"), ObjectFinding(2 * i + 1, "cap")]
     plan = final_stage(Findings("emg", "right", force, tuple(hands), tuple(objects)))
     assert [step.force for step in plan.steps if step.skill == "Grasp"] == [50.0, 50.0, 50.0]
+
+
+def test_a_wandering_grip_that_ends_held_down_ends_with_a_press():
+    import numpy as np
+
+    from chain_of_modality.reasoning.builtin_hand import HandTrace, _braces_from_motion
+
+    n = 150  # 5 s at 30 fps
+    times = np.arange(n) / 30.0
+    aperture = np.where((times > 0.5) & (times < 4.5), 20.0, 80.0)  # narrow for 4 s
+    centre = np.tile([320.0, 240.0], (n, 1))
+    centre[:, 1] += 60.0 * np.exp(-(((times - 1.5) / 0.3) ** 2))  # a press lifted off again
+    centre[:, 0] += 100.0 * (times > 2.2)  # on to the next place
+    centre[:, 1] += 40.0 * np.clip((times - 3.0) / 0.3, 0.0, 1.0)  # down, held until the grip ends
+    trace = HandTrace("left", times, aperture, np.zeros(n), centre, 640)
+    presses = _braces_from_motion(trace)
+    assert [a.action for a in presses] == ["press", "press"]
+    assert presses[1].start < 3.1 and presses[1].end > 4.0
+    late = centre.copy()
+    late[:, 1] -= 40.0 * np.clip((times - 3.0) / 0.3, 0.0, 1.0) - 40.0 * np.clip(
+        (times - 4.2) / 0.1, 0.0, 1.0
+    )
+    # down only as the grip ends: not held long enough for a press
+    assert len(_braces_from_motion(HandTrace("left", times, aperture, np.zeros(n), late, 640))) == 1
+
+
+def test_a_grasp_names_what_its_carry_moves():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin import _carry_after
+
+    hands = [
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("left", "move", 1.5, 2.0),
+        HandFinding("right", "wipe", 2.0, 3.0, 1, "right"),
+        HandFinding("right", "release", 3.0, 3.3),
+        HandFinding("right", "grasp", 4.0, 4.3, 2),
+        HandFinding("right", "release", 5.0, 5.3, 2),
+    ]
+    assert _carry_after(hands, 0) == 3.0  # the other hand's move is not this grip's carry
+    assert _carry_after(hands, 4) is None  # let go with nothing carried

@@ -18,13 +18,13 @@ With fewer modalities it says what it cannot know and leaves it out or at a stat
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from chain_of_modality.demo.folder import MultimodalDemo
+from chain_of_modality.demo.masks import ObjectMasks
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.reasoning.analysis_text import (
     Findings,
@@ -149,6 +149,8 @@ def image_stage(
         elif action.action == "grasp" and action.event_index is None and _holds_for_other(hands, index):
             # a brace wraps the body the other hand works on, not a small part near the grip point
             found = ObjectFinding(index, _object_near(demo, frame, point, search, largest=True))
+        elif action.action == "grasp" and (carry := _carry_after(hands, index)) is not None:
+            found = ObjectFinding(index, _carried_object(demo, frame, point, search, carry))
         else:
             found = ObjectFinding(index, _object_near(demo, frame, point, search))
         if action.action == "grasp":
@@ -330,6 +332,48 @@ def _actions_without_hands(
     return [HandFinding(arm, action, f.start, f.end, i) for i, f in enumerate(force)]
 
 
+def _carry_after(hands: Sequence[HandFinding], index: int) -> float | None:
+    """End [s] of the first carry (move, push, wipe) of grasp ``index``'s hand before it lets go, or None."""
+    arm = hands[index].arm
+    for action in hands[index + 1 :]:
+        if action.arm != arm:
+            continue
+        if action.action == "release":
+            return None
+        if action.action in ("move", "push", "wipe"):
+            return action.end
+    return None
+
+
+def _carried_object(
+    demo: MultimodalDemo, frame: int, point: np.ndarray, reach: float, carry_end: float
+) -> str | None:
+    """Of the objects at a grasping hand, the one its carry moves: what a hand holds goes with it.
+
+    An object in the hand and the thing it lies on (a tool on a board, a plug in its box) are both
+    near the grip point; the held one is where the hand took it when the carry ends. None of them
+    moved (the masks miss it, the carry is short): the nearest.
+    """
+    names = _objects_near(demo, frame, point, reach)
+    if not names or demo.masks is None:
+        return None
+    later = min(max(int(round(carry_end * demo.fps)), 0), demo.masks.n_frames - 1)
+    moved = {name: _shift(demo.masks, frame, later, name) for name in names}
+    best = max(names, key=moved.__getitem__)
+    return best if moved[best] >= _SEARCH_FRACTION * demo.masks.width else names[0]
+
+
+def _shift(masks: ObjectMasks, frame: int, later: int, name: str) -> float:
+    """How far [px] the centroid of ``name``'s mask moves from ``frame`` to ``later``; 0 unseen in either."""
+    centres = []
+    for k in (frame, later):
+        rows, cols = np.nonzero(masks.mask(k, name))
+        if not len(rows):
+            return 0.0
+        centres.append(np.array([cols.mean(), rows.mean()]))
+    return float(np.hypot(*(centres[1] - centres[0])))
+
+
 def _hand_mask_point(demo: MultimodalDemo, frame: int, arm: str) -> np.ndarray:
     """(2,) centroid [px] of the hand's own mask in ``frame``: where the hand is without tracks."""
     name = f"{arm}_hand"
@@ -355,8 +399,22 @@ def _object_near(
     Only labels within ``reach`` times :data:`_SEARCH_FRACTION` of the image width count; the
     demonstrator and the table never do (the table is under everything).
     """
+    names = _objects_near(demo, frame, point, reach, exclude=exclude, largest=largest)
+    return names[0] if names else None
+
+
+def _objects_near(
+    demo: MultimodalDemo,
+    frame: int,
+    point: np.ndarray,
+    reach: float,
+    *,
+    exclude: str | None = None,
+    largest: bool = False,
+) -> list[str]:
+    """The object labels within reach of ``point`` in ``frame``, best first (see :func:`_object_near`)."""
     if demo.masks is None or not np.all(np.isfinite(point)):
-        return None
+        return []
     labels = demo.masks.labels(frame)
     radius = reach * _SEARCH_FRACTION * demo.masks.width
     x0, y0 = int(max(point[0] - radius, 0)), int(max(point[1] - radius, 0))
@@ -366,20 +424,17 @@ def _object_near(
     )
     window = labels[y0:y1, x0:x1]
     if window.size == 0:
-        return None
+        return []
     ys, xs = np.mgrid[y0:y1, x0:x1]
     distance = np.hypot(xs - point[0], ys - point[1])
-    best, best_score = None, math.inf
+    scores = {}
     for name, label in demo.masks.ids.items():
         if name in _PERSON_LABELS or name == exclude:
             continue
         inside = (window == label) & (distance <= radius)
-        if not inside.any():
-            continue
-        score = -float(inside.sum()) if largest else float(distance[inside].min())
-        if score < best_score:
-            best, best_score = name, score
-    return best
+        if inside.any():
+            scores[name] = -float(inside.sum()) if largest else float(distance[inside].min())
+    return sorted(scores, key=scores.__getitem__)
 
 
 __all__ = [

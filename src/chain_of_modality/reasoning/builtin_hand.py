@@ -224,10 +224,11 @@ def _braces_from_motion(trace: HandTrace) -> list[HandFinding]:
         # the grip point in place. It is an open hand reaching into the scene with its fingers
         # pointing away from the camera (the thumb-middle span foreshortened); what it does there
         # is press, each press a dip of the grip point onto the thing pressed and back up.
+        # The last press can end the span without a lift: the hand withdraws from the thing pressed
+        # straight back to rest (down the image), turning back to the camera as it goes.
         actions += [
             HandFinding(trace.side, "press", dip_start, dip_end)
-            for dip_start, bottom, dip_end, _ in _dips(trace, _PRESS_LIFT_SHARE)
-            if start <= bottom <= end
+            for dip_start, _, dip_end, _ in _dips(trace, _PRESS_LIFT_SHARE, (start, end), held_end=True)
         ]
     return actions
 
@@ -702,16 +703,26 @@ def _rotation_runs(
     return sorted(runs)
 
 
-def _dips(trace: HandTrace, rise_share: float = 1.0) -> list[tuple[float, float, float, float]]:
+def _dips(
+    trace: HandTrace,
+    rise_share: float = 1.0,
+    span: tuple[float, float] | None = None,
+    *,
+    held_end: bool = False,
+) -> list[tuple[float, float, float, float]]:
     """(start, bottom, end, fastest descent [px/s]) of each down-and-up dip of the grip point.
 
     On a camera that looks down at the table, a hand lowered onto something moves down the
     image (+y) and back up when lifted; a dip of a few percent of the image width is a press or
     a strike, slower hand travel between places is not a dip (it does not come back up). The
     lift back up must reach ``rise_share`` of the dip depth (:data:`_DIP_FRACTION` of the width).
+    ``span`` [s]: only the frames within it; with ``held_end``, a descent still unlifted when the
+    span ends counts too when the hand has held at its bottom for :data:`_MIN_HOLD_S` (a press
+    the hand withdraws from without lifting).
     """
     y = trace.centre[:, 1]
-    seen = np.flatnonzero(np.isfinite(y))
+    inside = np.ones(len(y), dtype=bool) if span is None else trace.window(*span)
+    seen = np.flatnonzero(np.isfinite(y) & inside)
     if len(seen) < 3:
         return []
     depth = _DIP_FRACTION * trace.width
@@ -738,6 +749,13 @@ def _dips(trace: HandTrace, rise_share: float = 1.0) -> list[tuple[float, float,
                 )
             )
             falling, top = False, i
+    if held_end and falling:
+        settled = seen[(seen > top) & (y[seen] >= y[bottom] - rise_share * depth)]
+        if trace.times[seen[-1]] - trace.times[settled[0]] >= _MIN_HOLD_S:
+            descent = float(np.nanmax(velocity[top : bottom + 1]))
+            dips.append(
+                (float(trace.times[top]), float(trace.times[bottom]), float(trace.times[seen[-1]]), descent)
+            )
     return dips
 
 
