@@ -76,34 +76,51 @@ def best_orientation(
 
 
 def move_to(robot: Robot, arm: Embodiment, target: Location | Sequence[float]) -> None:
-    """Bring the end effector above an object (``HOVER`` over its top) or to a raw point."""
+    """Bring the end effector to where a grasp of an object starts, or to a raw point.
+
+    For an object that is ``HOVER`` above its top, pointing down (or, for an object something
+    stands on, ``_SIDE_APPROACH`` back from its side): a ``Grasp`` that follows goes straight in.
+    """
     if isinstance(target, Location):
-        goal = np.array([target[0], target[1], target.high[2] + HOVER])
-    else:
-        goal = np.asarray(target, dtype=float)
+        start, _, orientation = _approach(robot, arm, target)
+        move_to_pose(robot, arm, start, orientation)
+        return
+    goal = np.asarray(target, dtype=float)
     move_to_pose(robot, arm, goal, best_orientation(robot, arm, goal))
 
 
 def grasp(robot: Robot, arm: Embodiment, location: Location | None, force: float) -> None:
-    """Close the gripper with ``force`` (0-100), first reaching ``location``'s object if given."""
+    """Close the gripper with ``force`` (0-100), first reaching ``location``'s object if given.
+
+    The hand reaches the object from above, or from the side when something stands on it (a cap
+    on a bottle); from where a ``Move_to`` of the object left it, it goes straight in.
+    """
     if location is not None:
-        if location.covered:
-            _approach_side(robot, arm, location)
-        else:
-            _approach_top(robot, arm, location)
+        start, point, orientation = _approach(robot, arm, location)
+        here = ee_pos(robot, arm)
+        if np.linalg.norm(here - point) >= _AT_OBJECT:
+            open_gripper(robot, arm)
+            if np.linalg.norm(here - start) >= _AT_OBJECT:
+                move_to_pose(robot, arm, start, orientation)
+            move_linear(robot, arm, point, orientation)
     close_gripper(robot, arm, force)
 
 
-def _approach_top(robot: Robot, arm: Embodiment, location: Location) -> None:
+def _approach(robot: Robot, arm: Embodiment, location: Location) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(start, grasp point, orientation) of a grasp of the object at ``location``."""
+    if location.covered:
+        return _approach_side(robot, arm, location)
+    return _approach_top(robot, arm, location)
+
+
+def _approach_top(
+    robot: Robot, arm: Embodiment, location: Location
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """From above, fingers closing across the object's narrow side, centred on its seen extent."""
     middle = _middle(location)
     point = np.array([middle[0], middle[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
-    if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
-        return
     orientation = top_down(robot, arm, 0.0 if _round(location) else _across_yaw(robot, arm, location))
-    open_gripper(robot, arm)
-    move_to_pose(robot, arm, point + [0, 0, HOVER], orientation)
-    move_linear(robot, arm, point, orientation)
+    return point + [0, 0, HOVER], point, orientation
 
 
 def _across_yaw(robot: Robot, arm: Embodiment, location: Location) -> float:
@@ -124,21 +141,18 @@ def _round(location: Location) -> bool:
     return width.max() <= _ROUND_WIDTH and width.min() >= (1 - _ROUND_TOLERANCE) * width.max()
 
 
-def _approach_side(robot: Robot, arm: Embodiment, location: Location) -> None:
+def _approach_side(
+    robot: Robot, arm: Embodiment, location: Location
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """From the arm's side, horizontally, at ``_SIDE_GRIP_HEIGHT`` of the object's height."""
     middle = _covered_middle(robot, location)
     point = np.array([middle[0], middle[1], location.high[2] * _SIDE_GRIP_HEIGHT])
-    if np.linalg.norm(ee_pos(robot, arm) - point) < _AT_OBJECT:
-        return
     model = robot.sim.model
     base = robot.sim.data.xpos[model.jnt_bodyid[model.joint(arm.joints[0]).id]]
     direction = point[:2] - base[:2]
     direction /= np.linalg.norm(direction)
-    orientation = side_on(direction)
     start = point - _SIDE_APPROACH * np.array([direction[0], direction[1], 0.0])
-    open_gripper(robot, arm)
-    move_to_pose(robot, arm, start, orientation)
-    move_linear(robot, arm, point, orientation)
+    return start, point, side_on(direction)
 
 
 def _middle(location: Location) -> np.ndarray:

@@ -161,8 +161,10 @@ _CAP_ARMATURE = 1e-3  # [kg m^2]
 _THREAD_FRICTION_SOLIMP = [0.99, 0.99, 0.001, 0.5, 2.0]
 _THREAD_TIME_CONSTANT = 0.004  # [s] (twice the default time step)
 _IMPRATIO = 10.0  # MuJoCo's remedy for grasp slip: elliptic friction cones, stiff friction rows
-LOOSE_SHARE = 0.3
-"""Share of the last twist that turns a cap already off its thread."""
+LOOSE_SHARE = 0.5
+"""Share of one twist a cap may fall short of the thread's length and still come off: the last turns
+of a thread hold the cap loosely (half a twist is also what a person's twist angles may sum short by:
+a reading of 170 deg for 180 over five twists; one twist too few still leaves the cap on)."""
 _UPRIGHT = math.cos(math.radians(20))  # a bottle tilted less than this stands
 _REFERENCE_SEED = 7
 # [m] where the twisting hand, pointing down, reaches over the cap (by the twisting arm), and y
