@@ -16,11 +16,15 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,kuka,ray]'
 	touch $(STAMP)
 
+# The main job on bundled data: a synthetic opening-bottle demonstration, learned by Chain-of-Modality
+# with the built-in reasoner, compiled, executed on the simulated ALOHA, scored, reported; then the
+# force events of a real Myo armband recording.
 demo: $(STAMP)
 	$(BIN)/com synth open_bottle demo-out --seed 0
 	$(BIN)/com inspect demo-out/open_bottle-0000 --plot demo-out/timeline.png
-	$(BIN)/com analyze demo-out/open_bottle-0000 -o demo-out/plan.json
-	$(BIN)/com score demo-out/plan.json demo-out/open_bottle-0000/plan.json
+	$(BIN)/com run demo-out/open_bottle-0000 --out demo-out/run
+	$(BIN)/com score demo-out/run/plan.json demo-out/open_bottle-0000/plan.json
+	$(BIN)/com report demo-out/run -o demo-out/report.html
 	$(BIN)/com force tests/data/myo-emg/10000-1/7.txt --kind emg --rate 200 --channels 8 \
 		--plot demo-out/force-myo-fist.png
 

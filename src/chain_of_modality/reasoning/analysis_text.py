@@ -57,7 +57,7 @@ _PEAK_DECIMALS = 2
 _HAND_EVIDENCE: dict[str, str] = {
     "grasp": "thumb and middle fingertip close on something",
     "release": "the grip opens",
-    "twist": "the line from thumb to middle fingertip turns while the grip stays closed",
+    "twist": "the line from thumb to middle fingertip turns about the wrist",
     "press": "the fingertips move down and back up, the grip stays open",
     "hit": "a fast strike down and rebound",
     "wipe": "strokes back and forth along a surface",
