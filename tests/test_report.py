@@ -10,9 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from chain_of_modality.demo.video import write_video
-from chain_of_modality.report import write_run_report
+from chain_of_modality.report import write_bench_report, write_run_report
+from chain_of_modality.report.bench import NotABenchFolderError
 from chain_of_modality.report.run import NotARunFolderError
 
 DEMO = Path(__file__).parent / "golden" / "prompts" / "demo"
@@ -86,3 +88,36 @@ def test_the_page_loads_in_a_headless_browser_without_console_errors(run_dir):
     assert "<title>owned</title>" not in dom  # the hostile script never ran
     console = [line for line in result.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
     assert not console, console
+
+
+@pytest.fixture
+def bench_dir(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps({"command": "robot", "fixed": {}, "grows": {}}))
+    (tmp_path / "table.md").write_text(
+        "Robot success (caption)\n\n### Robot success\n\n| program | press_cube (aloha) | overall |\n"
+        "|---|---:|---:|\n| Ours | 1/2 | 1/2 |\n| Oracle | 2/2 | 2/2 |\n"
+    )
+    trial = {"kind": "ours", "task": "press_cube", "robot": "aloha", "trial": 0, "success": False}
+    results = {
+        "programs": {"press_cube": {"program": f"from skills import Press\n# {HOSTILE}\n"}},
+        "trials": [{**trial, "detail": f"pressed red_cube firm {HOSTILE}"}],
+    }
+    (tmp_path / "results.json").write_text(json.dumps(results))
+    (tmp_path / "plots").mkdir()
+    Image.fromarray(np.zeros((8, 8, 3), dtype=np.uint8)).save(tmp_path / "plots" / "robot-success-success.png")
+    return tmp_path
+
+
+def test_bench_report_shows_the_tables_plots_and_trials(bench_dir):
+    page = write_bench_report(bench_dir).read_text()
+    assert "<h2>Robot success</h2>" in page
+    assert "<td>Oracle</td><td>2/2</td><td>2/2</td>" in page
+    assert "<th>program</th><th>press_cube (aloha)</th>" in page
+    assert HOSTILE not in page
+    assert page.count("<img") == 1
+
+
+def test_an_unfinished_bench_folder_is_refused(bench_dir):
+    (bench_dir / "table.md").unlink()
+    with pytest.raises(NotABenchFolderError, match="has no table.md"):
+        write_bench_report(bench_dir)

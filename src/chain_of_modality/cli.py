@@ -643,16 +643,17 @@ def run(
 
 @app.command()
 def report(
-    run_dir: Annotated[Path, typer.Argument(help="A com run --out folder.")],
+    run_dir: Annotated[Path, typer.Argument(help="A com run --out folder, or a com bench run folder.")],
     out: Annotated[
         Path | None, typer.Option("-o", "--out", help="Where to write (default: RUN_DIR/report.html).")
     ] = None,
 ) -> None:
-    """Write one self-contained HTML page of a run: demo, analyses, plan vs truth, program, robot."""
-    from chain_of_modality.report import write_run_report
+    """Write one self-contained HTML page of a run (demo, analyses, plan, program, robot) or a benchmark."""
+    from chain_of_modality.report import write_bench_report, write_run_report
 
+    write = write_bench_report if (run_dir / "run.json").is_file() else write_run_report
     with _err.status(f"writing the report of {run_dir}"):
-        path = write_run_report(run_dir, out)
+        path = write(run_dir, out)
     _out.print(f"wrote {path}")
 
 
