@@ -104,7 +104,8 @@ def bench_dir(tmp_path):
     }
     (tmp_path / "results.json").write_text(json.dumps(results))
     (tmp_path / "plots").mkdir()
-    Image.fromarray(np.zeros((8, 8, 3), dtype=np.uint8)).save(tmp_path / "plots" / "robot-success-success.png")
+    plot = tmp_path / "plots" / "robot-success-success.png"
+    Image.fromarray(np.zeros((8, 8, 3), dtype=np.uint8)).save(plot)
     return tmp_path
 
 
