@@ -50,6 +50,7 @@ FindVlmOption = Annotated[
     ),
 ]
 
+_FILE_WIDTH = 200  # [characters] of tables printed to a file or a pipe
 _AUDIO_SUFFIXES = {".wav", ".flac", ".mp3", ".ogg", ".m4a", ".aac", ".mp4", ".mov", ".mkv", ".webm", ".avi"}
 
 
@@ -819,6 +820,8 @@ def _print_bench(caption: str, sections, run_dir: Path, rows, as_json: bool) -> 
 
     console = _err if as_json else _out
     console.print(caption, markup=False)
+    if not console.is_terminal:  # a file or a pipe gets the whole table, unfolded
+        console = Console(file=console.file, width=_FILE_WIDTH, highlight=False)
     for table in terminal_tables(sections):
         console.print(table)
     _err.print(f"wrote {run_dir}/results.json, table.md and plots/")

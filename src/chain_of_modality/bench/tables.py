@@ -58,9 +58,9 @@ def terminal_tables(sections: Sequence[Section]) -> list[Table]:
     tables = []
     for section in sections:
         table = Table(title=section.title, title_justify="left")
-        table.add_column(section.corner)
+        table.add_column(section.corner, overflow="fold")  # a narrow console folds, never cuts, a cell
         for column in section.columns:
-            table.add_column(column, justify="right")
+            table.add_column(column, justify="right", overflow="fold")
         for label, cells in section.rows:
             table.add_row(label, *(cell.text for cell in cells))
         tables.append(table)
