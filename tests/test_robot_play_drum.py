@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from chain_of_modality.robot.api import SkillAPI
+from chain_of_modality.robot.contact import strike_newtons
 from chain_of_modality.tasks import get_task
 from chain_of_modality.tasks.play_drum import LOUD_DIP, DrumJudge
 from chain_of_modality.tasks.scene import ROBOT_BASE_DISCS
@@ -21,12 +22,13 @@ from chain_of_modality.trials import build_robot, trial_variations
 from robot_support import run_here
 
 TASK = get_task("play_drum")
+ROBOTS = ("aloha", "kuka")
 
 
-@pytest.fixture(scope="module")
-def drum():
+@pytest.fixture(scope="module", params=ROBOTS)
+def drum(request):
     variation = TASK.robot.trial_variation(TASK.robot.reference(), np.random.default_rng(1), False)
-    robot = build_robot(TASK, variation)
+    robot = build_robot(TASK, variation, request.param)
     judge = DrumJudge(variation, robot.sim)
     yield robot, judge
     robot.close()
@@ -50,16 +52,20 @@ def _hits(variation, forces=None, order=None):
 
 def test_light_medium_and_firm_hits_dip_the_skin_apart_on_both_arms(drum):
     robot, judge = drum
+    forces = (20, 50, 90)
     for arm in ("right", "left"):
-        for force in (20, 50, 90):
+        for force in forces:
             SkillAPI(robot).Hit(arm, "drum", force)
     dips = [strike["dip_mm"] for strike in judge.strikes]
     assert len(dips) == 6  # one strike per hit: the rebound does not strike again
     for light, medium, firm in (dips[:3], dips[3:]):
         assert light < 3.3 < medium < 5.0 < firm
-    assert [strike["by"].split("/")[0] for strike in judge.strikes] == ["vx300s_right"] * 3 + [
-        "vx300s_left"
-    ] * 3
+    # The peak is the force's Newtons whichever arm strikes, the heavy iiwa's as the light ViperX's.
+    for strike, force in zip(judge.strikes, forces * 2, strict=True):
+        assert strike["newtons"] == pytest.approx(strike_newtons(force), abs=0.8)
+    strikers = [robot.sim.model.body(strike["by"]).id for strike in judge.strikes]
+    for striker, arm in zip(strikers, ["right"] * 3 + ["left"] * 3, strict=True):
+        assert striker in robot.sim.gripper_bodies(robot.arms[arm])
     heard = judge.outcome().measures["heard"]
     assert heard[0::3] == "SS" and heard[2::3] == "LL"
 
@@ -72,16 +78,17 @@ def test_the_hand_rebounds_off_the_skin(drum):
     assert abs(robot.sim.joint_pos(["drum_skin_slide"])[0]) < 0.001  # the skin is back at rest
 
 
-def test_the_oracle_plays_the_reference_beat(reference):
-    outcome = run_here(TASK.robot.oracle(reference), "play_drum", reference)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_oracle_plays_the_reference_beat(reference, robot):
+    outcome = run_here(TASK.robot.oracle(reference), "play_drum", reference, robot)
     assert outcome["success"], outcome["detail"]
     assert outcome["measures"]["heard"] == reference.beat == "LSSL"
 
 
-@pytest.mark.parametrize("index", [0, 1])
-def test_the_oracle_plays_the_beat_on_new_drums(reference, index):
+@pytest.mark.parametrize(("robot", "index"), [("aloha", 0), ("aloha", 1), ("kuka", 0), ("kuka", 1)])
+def test_the_oracle_plays_the_beat_on_new_drums(reference, robot, index):
     variation = trial_variations(TASK, 2, seed=1, unseen=False)[index]
-    outcome = run_here(TASK.robot.oracle(variation), "play_drum", variation)
+    outcome = run_here(TASK.robot.oracle(variation), "play_drum", variation, robot)
     assert outcome["success"], outcome["detail"]
 
 

@@ -1,11 +1,11 @@
 """``Press`` and ``Hit``: force-controlled contacts from above with the closed hand.
 
 ``Press`` closes the hand above the object, comes down along a straight line until the contact
-force reaches the Newtons of the asked force, holds, and rises. ``Hit`` strikes down from above at
-a speed set by the force, follows through past the touch point by that speed's travel in
-``_FOLLOW_TIME``, and rebounds. The force 0-100 maps linearly to Newtons (``press_newtons``)
-or to a strike speed (``strike_speed``), so that light, medium and firm requests differ in the
-physics, not only in the program.
+force reaches the Newtons of the asked force, holds, and rises. ``Hit`` swings down from above at a
+speed set by the force, lands with the hand's momentum capped, follows through until the contact
+force reaches the strike's Newtons and rebounds. The force 0-100 maps linearly to Newtons
+(``press_newtons``, ``strike_newtons``), so that light, medium and firm requests differ in the
+physics, not only in the program, and alike on every arm.
 """
 
 from __future__ import annotations
@@ -24,7 +24,10 @@ PRESS_NEWTONS = (1.0, 14.0)
 """[N] contact force of a ``Press`` at force 0 and at force 100."""
 
 STRIKE_SPEED = (0.1, 0.6)
-"""[m/s] speed of the hand's line down in a ``Hit`` at force 0 and at force 100."""
+"""[m/s] speed of the hand's swing down in a ``Hit`` at force 0 and at force 100."""
+
+STRIKE_NEWTONS = (1.0, 24.0)
+"""[N] peak contact force of a ``Hit`` at force 0 and at force 100."""
 
 _TIP_BELOW_SITE = 0.023  # [m] the closed fingertips below the end-effector site
 _CLOSE_FORCE = 50.0  # the grip (0-100) that keeps the hand closed while it presses or strikes
@@ -37,11 +40,14 @@ _PRESS_SPEEDS = ((0.6, 0.008), (1.0, 0.002))  # (share of the asked force, desce
 _PRESS_HOLD = 0.4  # [s]
 _STRIKE_HEIGHT = 0.07  # [m] the fingertips above the top where a strike starts
 _STRIKE_DEPTH = 0.04  # [m] the strike's line ends this far below the top
-# The ViperX joints are so damped that the hand's momentum is gone within a few milliseconds of
-# touching: the strike's loudness is its follow-through, the push past the touch point, which is the
-# strike's speed kept up for a moment.
-_FOLLOW_TIME = 0.016  # [s] (at 0.6 m/s a 9.6 mm push; the skin gives about 70 % of it)
-_STRIKE_DWELL = 0.08  # [s] the follow-through is held while the skin gives
+_STRIKE_LANDING = 0.01  # [m] above the seen top the swing slows to its landing speed
+# A strike's loudness is its peak force, but a hand that lands fast dips a skin by its momentum p
+# whatever its follow-through: about p * sqrt(k / m) on a skin of stiffness k, so a 6 kg iiwa hand
+# landing at 0.1 m/s gives a 3000 N/m drum skin 13 N, more than a light strike's. Landing with the
+# momentum capped (an iiwa hand at 3 cm/s, a ViperX one at 8-14 cm/s) keeps the peak within half a
+# Newton of ``strike_newtons`` on both arms.
+_LANDING_MOMENTUM = 0.2  # [kg m/s]
+_STRIKE_DWELL = 0.04  # [s] the hand rests at the touch point while the skin pushes it back
 _STRIKE_SIDE = 0.5  # share of the object's half width, towards the arm, where a strike lands
 _CATCH_UP = 0.3  # [s] a strike's hand may take to reach its line's end
 _TOUCH = 0.5  # [N] contact force that counts as touching
@@ -60,6 +66,12 @@ def press_newtons(force: float) -> float:
 def strike_speed(force: float) -> float:
     """The speed [m/s] of a ``Hit`` with ``force`` (0-100)."""
     low, high = STRIKE_SPEED
+    return low + (high - low) * force / 100
+
+
+def strike_newtons(force: float) -> float:
+    """The peak contact force [N] of a ``Hit`` with ``force`` (0-100)."""
+    low, high = STRIKE_NEWTONS
     return low + (high - low) * force / 100
 
 
@@ -89,11 +101,13 @@ def press(robot: Robot, arm: Embodiment, location: Location, force: float) -> No
 
 
 def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None:
-    """Strike the object at ``location`` once from above at ``strike_speed(force)``, and rebound.
+    """Strike the object at ``location`` once from above, peaking at ``strike_newtons(force)``, and rebound.
 
-    At the touch the hand is aimed ``strike_speed(force) * _FOLLOW_TIME`` below the touch point and
-    held there for ``_STRIKE_DWELL``; it rebounds in joint space to where the strike started (a fast
-    straight line back up from the skin lags so unevenly across the joints that it dips into it).
+    The hand swings down at ``strike_speed(force)``, slows ``_STRIKE_LANDING`` above the seen top to
+    the speed that caps its momentum at ``_LANDING_MOMENTUM`` (``hand_inertia``) and follows through
+    at it; at the physics step the contact force reaches ``strike_newtons(force)`` it is sent back to
+    the touch point. It rebounds in joint space to where the strike started (a fast straight line
+    back up from the skin lags so unevenly across the joints that it dips into it).
 
     Raises:
         RobotError: the hand holds something.
@@ -105,12 +119,18 @@ def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None
     half_width = float(np.dot(location.high - location.low, np.abs(back))) / 2
     orientation, above = _above(robot, arm, location, _STRIKE_HEIGHT, back * half_width * _STRIKE_SIDE)
     poised = robot.sim.targets(arm.actuators)
-    bottom = above - [0, 0, _STRIKE_HEIGHT + _STRIKE_DEPTH]
-    reflex = _Reflex(robot, arm, _touch_meter(robot, arm), strike_speed(force) * _FOLLOW_TIME)
+    swing = strike_speed(force)
+    landing = min(swing, _LANDING_MOMENTUM / hand_inertia(robot, arm))
+    reflex = _Reflex(arm, _touch_meter(robot, arm), strike_newtons(force))
     robot.sim.observers.append(reflex)
     try:
-        struck = move_linear(robot, arm, bottom, orientation, strike_speed(force), until=reflex.touched)
-        if not struck and not _settles_onto(robot, reflex.touched):
+        slow_down = above - [0, 0, _STRIKE_HEIGHT - _STRIKE_LANDING]
+        move_linear(robot, arm, slow_down, orientation, swing, until=reflex.struck)
+        bottom = above - [0, 0, _STRIKE_HEIGHT + _STRIKE_DEPTH]
+        struck = reflex.struck() or move_linear(robot, arm, bottom, orientation, landing, until=reflex.struck)
+        if not struck:
+            _catch_up(robot, reflex.struck)
+        if not reflex.touched():
             raise NothingToPressError(
                 f"Hit touched nothing within {_STRIKE_DEPTH * 100:g} cm below {location.name!r}'s top; "
                 "strike an object on the table"
@@ -120,6 +140,23 @@ def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None
         robot.sim.observers.remove(reflex)
     move_joints(robot, arm, poised)
     _retreat(robot, arm)
+
+
+def hand_inertia(robot: Robot, arm: Embodiment) -> float:
+    """The inertia [kg] the arm's hand has along the vertical with its orientation held, where it is now.
+
+    The end effector's operational-space inertia (``mj_fullM``, with the motors' reflected inertia):
+    what sets how hard a hand landing at a given speed hits, whichever arm it is.
+    """
+    model, data = robot.sim.model, robot.sim.data
+    dofs = [int(model.jnt_dofadr[model.joint(joint).id]) for joint in arm.joints]
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, full, data.qM)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jacp, jacr, model.site(arm.end_effector).id)
+    jacobian = np.vstack([jacp, jacr])[:, dofs]
+    mobility = jacobian @ np.linalg.solve(full[np.ix_(dofs, dofs)], jacobian.T)
+    return float(np.linalg.inv(mobility)[2, 2])
 
 
 def _check_empty(robot: Robot, arm: Embodiment, skill: str) -> None:
@@ -147,46 +184,47 @@ def _above(
 
 
 class _Reflex:
-    """At the very physics step the hand touches something, aims it ``follow`` [m] past the touch.
+    """Watches a strike after every physics step: the touch, and its stop at ``newtons`` [N].
 
-    A line checks its stop test only every control period (20 ms), in which a strike would go on
-    pushing by a varying amount. The follow-through is a straight push down from the touch point
-    (one step of the end effector's Jacobian, orientation kept).
+    A line checks its stop test only every control period (20 ms), in which a follow-through would
+    go on pushing by a varying amount. At the stop the arm is sent back to its joints at the touch.
     Called after every physics step while it is one of the simulation's observers.
     """
 
-    def __init__(self, robot: Robot, arm: Embodiment, touching, follow: float) -> None:
+    def __init__(self, arm: Embodiment, touching, newtons: float) -> None:
         self._arm = arm
         self._touching = touching
-        self._follow = follow
-        model = robot.sim.model
-        self._site = model.site(arm.end_effector).id
-        self._dofs = [int(model.jnt_dofadr[model.joint(joint).id]) for joint in arm.joints]
-        self._touched = False
+        self._newtons = newtons
+        self._touch: np.ndarray | None = None
+        self._struck = False
 
     def __call__(self, sim) -> None:
-        if self._touched or self._touching() < _TOUCH:
+        if self._struck:
             return
-        self._touched = True
-        jacp, jacr = np.zeros((3, sim.model.nv)), np.zeros((3, sim.model.nv))
-        mujoco.mj_jacSite(sim.model, sim.data, jacp, jacr, self._site)
-        jacobian = np.vstack([jacp, jacr])[:, self._dofs]
-        push = np.linalg.lstsq(jacobian, [0, 0, -self._follow, 0, 0, 0], rcond=None)[0]
-        now = sim.joint_pos(self._arm.joints)
-        sim.set_targets(dict(zip(self._arm.actuators, now + push, strict=True)))
+        force = self._touching()
+        if self._touch is None:
+            if force < _TOUCH:
+                return
+            self._touch = sim.joint_pos(self._arm.joints)
+        if force >= self._newtons:
+            self._struck = True
+            sim.set_targets(dict(zip(self._arm.actuators, self._touch, strict=True)))
 
     def touched(self) -> bool:
         """Whether the hand has touched something."""
-        return self._touched
+        return self._touch is not None
+
+    def struck(self) -> bool:
+        """Whether the contact force has reached the strike's Newtons (and the hand is sent back)."""
+        return self._struck
 
 
-def _settles_onto(robot: Robot, touched) -> bool:
-    """Whether the hand, lagging behind its line's end, touches something as it catches up."""
+def _catch_up(robot: Robot, done) -> None:
+    """Let the hand, lagging behind its line's end, go on towards it until ``done()`` (or ``_CATCH_UP``)."""
     for _ in range(round(_CATCH_UP / robot.sim.control_dt)):
         robot.sim.step_control()
-        if touched():
-            return True
-    return False
+        if done():
+            return
 
 
 def _retreat(robot: Robot, arm: Embodiment) -> None:

@@ -254,9 +254,11 @@ _SHOULDER_Z = 0.079  # [m]
 _STRIKE_START = 0.1  # [m]
 _LAYOUT_TRIES = 50
 LOUD_DIP = 0.0043
-"""[m] skin dip from which a strike is loud: about a force-50 ``Hit``'s, between the tiers. Measured on
-both arms over 36 trial drums: light hits (18-23) dip 2.1-2.8 mm, firm ones (81-92) 5.3-6.7 mm; single
-hits of force 33 dip at most 3.6 mm, of 67 at least 4.6 mm."""
+"""[m] skin dip from which a strike is loud: about a force-50 ``Hit``'s, between the tiers. A ``Hit`` peaks
+at its force's Newtons on any arm, so the dip is that over the skin's stiffness: measured on both arms
+of both robots (ALOHA and KUKA), 6 trial drums each, light hits (18-23) dip 1.8-2.7 mm, firm ones
+(81-92) 6.7-7.8 mm; single hits of force 33 dip at most 3.4 mm, of 50 4.25-4.6 mm, of 67 at least
+5.7 mm."""
 _STRUCK_DIP = 0.001  # [m] a strike begins (at rest the skin sags 0.2 mm; the lightest strike dips 1.8 mm)
 _RELEASED_DIP = 0.0005  # [m] ... and ends
 _BOUNCE = 0.1  # [s] a dip this soon after the last one is the same strike bouncing
