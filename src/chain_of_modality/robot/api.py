@@ -118,7 +118,7 @@ class SkillAPI:
         contact.press(self.robot, embodiment, self._location(object), _force(force))
 
     def Hit(self, arm: str, object: Target, force: float) -> None:
-        """Strike an object once from above; ``force`` (0-100) sets the strike's peak force, so its loudness."""
+        """Strike an object once from above; ``force`` (0-100) sets the strike's peak force (loudness)."""
         embodiment = self.robot.arm(arm)
         contact.hit(self.robot, embodiment, self._location(object), _force(force))
 
