@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.robot.aloha import Embodiment
-from chain_of_modality.robot.errors import RobotError
+from chain_of_modality.robot.errors import RobotError, UnreachableTargetError
 from chain_of_modality.robot.motion import forward, move_joints, move_linear, move_to_pose, top_down
 from chain_of_modality.robot.perception import Location
 from chain_of_modality.robot.skills import close_gripper
@@ -38,7 +38,7 @@ _PRESS_REACH = 0.03  # [m] how far below the seen top a press may go before it g
 # stops: the last stretch is slow, so the held force stays within a few percent of the asked one.
 _PRESS_SPEEDS = ((0.6, 0.008), (1.0, 0.002))  # (share of the asked force, descent speed [m/s])
 _PRESS_HOLD = 0.4  # [s]
-_STRIKE_HEIGHT = 0.07  # [m] the fingertips above the top where a strike starts
+_STRIKE_HEIGHTS = (0.07, 0.05, 0.03)  # [m] the fingertips above the top where a strike starts, by preference
 _STRIKE_DEPTH = 0.04  # [m] the strike's line ends this far below the top
 _STRIKE_LANDING = 0.01  # [m] above the seen top the swing slows to its landing speed
 # A strike's loudness is its peak force, but a hand that lands fast dips a skin by its momentum p
@@ -117,17 +117,27 @@ def hit(robot: Robot, arm: Embodiment, location: Location, force: float) -> None
     # A hand strikes its own side of a wide object such as a drum skin, as a drummer's hands do.
     back = -forward(robot, arm)
     half_width = float(np.dot(location.high - location.low, np.abs(back))) / 2
-    orientation, above = _above(robot, arm, location, _STRIKE_HEIGHT, back * half_width * _STRIKE_SIDE)
-    poised = robot.sim.targets(arm.actuators)
     swing = strike_speed(force)
-    landing = min(swing, _LANDING_MOMENTUM / hand_inertia(robot, arm))
     reflex = _Reflex(arm, _touch_meter(robot, arm), strike_newtons(force))
     robot.sim.observers.append(reflex)
     try:
-        slow_down = above - [0, 0, _STRIKE_HEIGHT - _STRIKE_LANDING]
-        move_linear(robot, arm, slow_down, orientation, swing, until=reflex.struck)
-        bottom = above - [0, 0, _STRIKE_HEIGHT + _STRIKE_DEPTH]
-        struck = reflex.struck() or move_linear(robot, arm, bottom, orientation, landing, until=reflex.struck)
+        # The swing starts as high as the arm reaches over the object, by preference: a line is solved
+        # before it moves, so a swing out of reach is tried again from lower, before anything touched.
+        for height in _STRIKE_HEIGHTS:
+            orientation, above = _above(robot, arm, location, height, back * half_width * _STRIKE_SIDE)
+            try:
+                poised = robot.sim.targets(arm.actuators)
+                landing = min(swing, _LANDING_MOMENTUM / hand_inertia(robot, arm))
+                slow_down = above - [0, 0, height - _STRIKE_LANDING]
+                move_linear(robot, arm, slow_down, orientation, swing, until=reflex.struck)
+                bottom = above - [0, 0, height + _STRIKE_DEPTH]
+                struck = reflex.struck() or move_linear(
+                    robot, arm, bottom, orientation, landing, until=reflex.struck
+                )
+                break
+            except UnreachableTargetError:
+                if height == _STRIKE_HEIGHTS[-1] or reflex.touched():
+                    raise
         if not struck:
             _catch_up(robot, reflex.struck)
         if not reflex.touched():
