@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 
 import pytest
@@ -37,6 +38,15 @@ def refuse_three(payload):
 def crash(payload):
     """Worker: a bug."""
     raise ValueError("boom in the worker")
+
+
+def child_pid(payload):
+    """Start a process of its own, as a robot trial's sandbox does, and return its pid."""
+    context = multiprocessing.get_context("spawn")
+    child = context.Process(target=os.getpid)
+    child.start()
+    child.join()
+    return {"child": child.pid, "exitcode": child.exitcode}
 
 
 def units(*values):
@@ -100,6 +110,14 @@ def test_a_process_pool_runs_units_in_other_processes_and_is_reused(tmp_path):
     values = {key["x"]: result for key, result in store.items()}
     assert {x: result["value"] for x, result in values.items()} == {1: 2, 2: 4, 3: 6, 4: 8}
     assert os.getpid() not in {result["pid"] for result in values.values()}
+
+
+def test_a_pool_worker_may_start_processes_of_its_own(tmp_path):
+    store = ResultStore(tmp_path / "results.jsonl")
+    with ProcessPool(1) as pool:
+        assert run_units(units(1), f"{HERE}:child_pid", store, pool) == 1
+    ((_, result),) = store.items()
+    assert result["exitcode"] == 0 and result["child"] != os.getpid()
 
 
 def test_ray_runs_units_as_tasks(tmp_path, monkeypatch):

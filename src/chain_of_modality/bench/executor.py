@@ -13,6 +13,7 @@ worker's traceback.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import importlib
 import multiprocessing
@@ -90,26 +91,29 @@ class ProcessPool(Executor):
     """Units in ``workers`` spawned processes (spawn: no forked copy of a renderer or a model client).
 
     The processes start with the first :meth:`run` and serve every later one (their imports and
-    model clients are paid once). They ignore Ctrl-C: the driver gets it and terminates them, as it
-    does when a run stops early for any reason.
+    model clients are paid once). They are not daemons, so a unit may start processes of its own
+    (a robot trial runs its program in the sandbox's child). They ignore Ctrl-C: the driver gets
+    it and stops them, as it does when a run stops early for any reason.
     """
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
-        self._pool: Any = None
+        self._pool: concurrent.futures.ProcessPoolExecutor | None = None
 
     def run(self, worker: str, units: Sequence[Unit]) -> Generator[tuple[Unit, Outcome], None, None]:
         """The units spread over the pool, as they finish."""
         if not units:
             return
         if self._pool is None:
-            self._pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_ignore_ctrl_c)
-        jobs = [(worker, index, unit.payload) for index, unit in enumerate(units)]
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                self.workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_ctrl_c
+            )
+        futures = {self._pool.submit(call_worker, worker, unit.payload): unit for unit in units}
         finished = 0
         try:
-            for index, outcome in self._pool.imap_unordered(_call_indexed, jobs):
+            for future in concurrent.futures.as_completed(futures):
                 finished += 1
-                yield units[index], outcome
+                yield futures[future], future.result()
         finally:
             if finished < len(units):  # stopped early: units still running are abandoned
                 self._stop(terminate=True)
@@ -122,10 +126,10 @@ class ProcessPool(Executor):
         if self._pool is None:
             return
         if terminate:
-            self._pool.terminate()
-        else:
-            self._pool.close()
-        self._pool.join()
+            # The executor has no public way to stop a running task: end its worker processes.
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=terminate)
         self._pool = None
 
 
@@ -244,11 +248,6 @@ class UnitCounter:
 
 def _describe(key: dict[str, Any]) -> str:
     return "unit " + ", ".join(f"{name}={value}" for name, value in key.items())
-
-
-def _call_indexed(job: tuple[str, int, dict[str, Any]]) -> tuple[int, Outcome]:
-    worker, index, payload = job
-    return index, call_worker(worker, payload)
 
 
 def _ignore_ctrl_c() -> None:
