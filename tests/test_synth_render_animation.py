@@ -77,21 +77,21 @@ def test_the_hand_turns_with_the_cap_while_twisting() -> None:
     assert np.abs(grips[:, :2] - [variation.x, variation.y]).max() < 0.006
 
 
-def test_the_plug_rides_in_the_fingers_stands_up_and_ends_in_the_socket() -> None:
+def test_the_plug_rides_in_the_fingers_and_ends_level_in_the_socket() -> None:
     variation, performance, animation = _animate("insert_plug", 2)
     plug = animation.joint_values["plug_free"]
     grasp, push, _, insert = performance.plan.steps
     times = animation.times
     track = animation.tracks[variation.arm]
-    contact = performance.sounds[0].time  # the prongs touch the box: the plug starts to turn
+    contact = performance.sounds[0].time  # the plug touches the box: it starts to square up in the hand
     carried = (times > grasp.end) & (times < contact)
     assert carried.sum() > 10
     grips, rotations = track.grip_frames(times[carried])
     offsets = np.einsum("nji,nj->ni", rotations, plug[carried, :3] - grips)
     np.testing.assert_allclose(offsets, offsets[0][None].repeat(len(offsets), 0), atol=1e-6)
     down = Rotation.from_quat(np.roll(plug[-1, 3:], -1)).as_matrix()[:, 2]
-    assert down[2] > 0.99  # the plug's +z (away from the prongs) points up: prongs down
-    seated = socket_position(variation) + [0, 0, PLUG_HALF[2] + PRONG_LENGTH - INSERTION_DEPTH]
+    assert down[2] > 0.99  # the plug lies level in the hand, its prongs pointing into the socket
+    seated = socket_position(variation) - [0, PLUG_HALF[1] + PRONG_LENGTH - INSERTION_DEPTH, 0]
     assert np.linalg.norm(plug[-1, :3] - seated) < 0.006
     before = times < grasp.start
     np.testing.assert_allclose(plug[before], plug[0][None].repeat(before.sum(), 0))

@@ -26,21 +26,25 @@ from chain_of_modality.robot.motion import ee_orientation, ee_pos, move_linear, 
 from chain_of_modality.robot.perception import Location
 from chain_of_modality.robot.world import Robot
 
-PUSH_NEWTONS_PER_UNIT = 1.1
-"""Contact force [N] per unit of ``Push_towards``' 0-100 force: light 20 -> 22 N, firm 85 -> 94 N."""
+PUSH_NEWTONS_PER_UNIT = 1.5
+"""Contact force [N] per unit of ``Push_towards``' 0-100 force: light 20 -> 30 N, firm 85 -> 128 N."""
 
 INSERT_NEWTONS_PER_UNIT = 0.33
 """Contact force [N] per unit of ``Insert``'s 0-100 force: medium 50 -> 16.5 N, firm 85 -> 28 N."""
 
-PUSH_SPEED = 0.03
-"""[m/s] of the hand while it pushes: the force is read every 0.6 mm."""
+PUSH_SPEED = 0.02
+"""[m/s] of the hand while it pushes: the force is read every 0.4 mm."""
 
 _CLEARANCE = 0.03  # [m] what the hand holds comes this far above a target's top before pressing on it
 _DROP = 0.06  # [m] a press goes at most this far down past the target's top
 _BACK_OFF = 0.01  # [m] the hand rises after a press, off the target
 _STANDOFF = 0.03  # [m] an insertion starts with the held object's tip this far out of the opening
 _OVERTRAVEL = 0.03  # [m] an insertion goes at most this far past the opening's mouth
-_FORCE_WINDOW = 5  # control periods the contact force is averaged over
+_PUSH_WINDOW = 10  # control periods a push's contact force is averaged over: a sliding object chatters
+_INSERT_WINDOW = 3  # and an insertion's: a firm grip does not slide, and a latch must not be overrun
+_CORRECTIONS = 4  # straight lines at most to bring the hand onto an insertion's start
+_SETTLE = 0.2  # [s] the hand is left to settle before its position is read
+_ON_POINT = 0.001  # [m] the hand is on a point when this close to it
 _ABOVE = 0.08  # [m] the hand turns and travels this high above the insertion line
 _CORNERS = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
 
@@ -93,7 +97,7 @@ def push_towards(robot: Robot, arm: Embodiment, location: Location, force: float
         above - [0, 0, _CLEARANCE + _DROP],
         orientation,
         PUSH_SPEED,
-        _Sustained(lambda: sim.contact_force(pushing, target), limit),
+        _Sustained(lambda: sim.contact_force(pushing, target), limit, _PUSH_WINDOW),
     )
     if pressed:
         _hold_here(robot, arm)
@@ -106,9 +110,10 @@ def insert(robot: Robot, arm: Embodiment, location: Location, force: float) -> N
     The openings are the receptacle's sites, each with its z axis pointing out of the opening;
     the held object's tip is its site (a plug's prong tips). The wrist turns about the vertical
     so that the tip leads along the opening's axis, the hand comes in front of the opening at
-    the height where the tip would be if the object's bottom were flush with the fingertips, and
-    pushes along the axis until the contact force on the receptacle reaches the force: a sprung
-    latch that needs more stops the object short of its seat.
+    the height where the tip would be if the object's bottom were flush with the fingertips
+    (correcting where it fell short, from its own position), and pushes along the axis until
+    the contact force on the receptacle reaches the force: a sprung latch that needs more stops
+    the object short of its seat. The hand then stays there, holding the object in.
     """
     held = robot.held.get(arm.name)
     if held is None:
@@ -127,18 +132,34 @@ def insert(robot: Robot, arm: Embodiment, location: Location, force: float) -> N
     high = start + [0, 0, max(_ABOVE, hand[2] + _CLEARANCE - start[2])]
     move_linear(robot, arm, [hand[0], hand[1], high[2]], ee_orientation(robot, arm))
     move_to_pose(robot, arm, high, orientation)
-    move_linear(robot, arm, start, orientation)
+    _reach(robot, arm, start, orientation)
     receptacle = sim.subtree([location.name])
     limit = insert_newtons(force)
-    if move_linear(
+    move_linear(
         robot,
         arm,
         start + inward * (_STANDOFF + _OVERTRAVEL),
         orientation,
         PUSH_SPEED,
-        _Sustained(lambda: sim.contact_force(held_bodies, receptacle), limit),
-    ):
-        _hold_here(robot, arm)
+        _Sustained(lambda: sim.contact_force(held_bodies, receptacle), limit, _INSERT_WINDOW),
+    )
+    robot.sim.run_for(_SETTLE)  # the hand stays where it stopped, pressing with the force it reached
+
+
+def _reach(robot: Robot, arm: Embodiment, point: np.ndarray, orientation: np.ndarray) -> None:
+    """Bring the hand to ``point`` on a straight line, then correct what it fell short by.
+
+    A hand carrying an object lags its straight-line targets, and each line's targets come
+    within the IK's tolerance: the hand's own position, read after it settles, closes the loop.
+    """
+    aim = np.asarray(point, dtype=float)
+    for _ in range(_CORRECTIONS):
+        move_linear(robot, arm, aim, orientation)
+        robot.sim.run_for(_SETTLE)
+        error = point - ee_pos(robot, arm)
+        if np.linalg.norm(error) < _ON_POINT:
+            return
+        aim = aim + error
 
 
 class _Sustained:
@@ -148,14 +169,15 @@ class _Sustained:
     force that lasts is the push.
     """
 
-    def __init__(self, reading, limit: float) -> None:
+    def __init__(self, reading, limit: float, window: int) -> None:
         self._reading = reading
         self._limit = limit
+        self._window = window
         self._recent: list[float] = []
 
     def __call__(self) -> bool:
-        self._recent = [*self._recent[1 - _FORCE_WINDOW :], self._reading()]
-        return len(self._recent) == _FORCE_WINDOW and sum(self._recent) / _FORCE_WINDOW >= self._limit
+        self._recent = [*self._recent[1 - self._window :], self._reading()]
+        return len(self._recent) == self._window and sum(self._recent) / self._window >= self._limit
 
 
 def _hold_here(robot: Robot, arm: Embodiment) -> None:

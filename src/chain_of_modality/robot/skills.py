@@ -38,6 +38,8 @@ _SIDE_GRIP_HEIGHT = 0.45  # share of an object's height where a side grasp holds
 _SIDE_APPROACH = 0.08  # [m] a side grasp starts this far back from the object
 _ROUND_WIDTH = 0.065  # [m] an object up to this wide and as wide as long is grasped at any yaw
 _ROUND_TOLERANCE = 0.12  # share by which its seen width and length may differ
+_START_CLEARANCE = 0.03  # [m] a grasp's start beside an object is reached from this far above its top
+_START_STEP = 0.02  # [m] or from lower, in these steps, where the arm does not reach so high
 _AT_OBJECT = 0.015  # [m] the hand is already at an object when its pads are this close to the grasp point
 
 
@@ -83,7 +85,7 @@ def move_to(robot: Robot, arm: Embodiment, target: Location | Sequence[float]) -
     """
     if isinstance(target, Location):
         start, _, orientation = _approach(robot, arm, target)
-        move_to_pose(robot, arm, start, orientation)
+        _reach_start(robot, arm, target, start, orientation)
         return
     goal = np.asarray(target, dtype=float)
     move_to_pose(robot, arm, goal, best_orientation(robot, arm, goal))
@@ -101,9 +103,29 @@ def grasp(robot: Robot, arm: Embodiment, location: Location | None, force: float
         if np.linalg.norm(here - point) >= _AT_OBJECT:
             open_gripper(robot, arm)
             if np.linalg.norm(here - start) >= _AT_OBJECT:
-                move_to_pose(robot, arm, start, orientation)
+                _reach_start(robot, arm, location, start, orientation)
             move_linear(robot, arm, point, orientation)
     close_gripper(robot, arm, force)
+
+
+def _reach_start(
+    robot: Robot, arm: Embodiment, location: Location, start: np.ndarray, orientation: np.ndarray
+) -> None:
+    """Bring the hand to a grasp's start from above the object's top, where the arm reaches so high.
+
+    A joint-space move straight to a start beside an object sweeps the hand low across the table,
+    through the object itself on a long arm; arriving above the start and going straight down to it
+    keeps the hand clear.
+    """
+    top = max(start[2], location.high[2] + _START_CLEARANCE)
+    for height in np.arange(top, start[2], -_START_STEP):  # as high as the arm reaches so far out
+        try:
+            move_to_pose(robot, arm, [start[0], start[1], height], orientation)
+        except UnreachableTargetError:
+            continue
+        move_linear(robot, arm, start, orientation)
+        return
+    move_to_pose(robot, arm, start, orientation)
 
 
 def _approach(robot: Robot, arm: Embodiment, location: Location) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
