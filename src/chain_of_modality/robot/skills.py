@@ -39,6 +39,7 @@ _SIDE_APPROACH = 0.08  # [m] a side grasp starts this far back from the object
 _ROUND_WIDTH = 0.065  # [m] an object up to this wide and as wide as long is grasped at any yaw
 _ROUND_TOLERANCE = 0.12  # share by which its seen width and length may differ
 _START_CLEARANCE = 0.03  # [m] a grasp's start beside an object is reached from this far above its top
+_WRIST_YAWS = tuple(np.radians([0, 45, -45, 90, -90, 135, -135, 180]))  # candidate yaws of a round grasp
 _START_STEP = 0.02  # [m] or from lower, in these steps, where the arm does not reach so high
 _AT_OBJECT = 0.015  # [m] the hand is already at an object when its pads are this close to the grasp point
 
@@ -141,8 +142,29 @@ def _approach_top(
     """From above, fingers closing across the object's narrow side, centred on its seen extent."""
     middle = _middle(location)
     point = np.array([middle[0], middle[1], max(location.high[2] - _TOP_GRIP_DEPTH, 0.01)])
-    orientation = top_down(robot, arm, 0.0 if _round(location) else _across_yaw(robot, arm, location))
-    return point + [0, 0, HOVER], point, orientation
+    yaw = _mid_wrist_yaw(robot, arm, point) if _round(location) else _across_yaw(robot, arm, location)
+    return point + [0, 0, HOVER], point, top_down(robot, arm, yaw)
+
+
+def _mid_wrist_yaw(robot: Robot, arm: Embodiment, point: np.ndarray) -> float:
+    """The yaw (of a few) that grasps at ``point`` with the wrist's last joint nearest mid-range.
+
+    A round object may be grasped at any yaw; this one leaves the wrist the most room to twist
+    either way (a wrist with less than a turn of range, as the iiwa's, needs it for a half-turn).
+    """
+    model = robot.sim.model
+    joint = model.joint(arm.joints[-1])
+    middle = float(np.mean(model.jnt_range[joint.id]))
+    best, best_offset = 0.0, np.inf
+    for yaw in _WRIST_YAWS:
+        try:
+            solution = solve_ik(model, arm, robot.sim.data.qpos, point, top_down(robot, arm, yaw))
+        except UnreachableTargetError:
+            continue
+        offset = abs(solution.joints[-1] - middle)
+        if offset < best_offset - 1e-3:
+            best, best_offset = yaw, offset
+    return best
 
 
 def _across_yaw(robot: Robot, arm: Embodiment, location: Location) -> float:

@@ -24,8 +24,9 @@ TWIST_SPEED = 1.5
 _MIN_VERTICAL = math.cos(math.radians(45))  # the wrist's axis must be within 45 deg of vertical
 _MIN_TWIST_TIME = 0.3  # [s]
 # [rad] a turn ending this little past the wrist's limit stops at the limit: the joint's range is a
-# hair under a half turn either way of its middle, where a hand grasping a round object sits
-_LIMIT_SLACK = math.radians(8)
+# hair under a half turn either way of its middle (175 deg on the iiwa), where a hand grasping a round
+# object sits, and a half-turn twist then falls short by a few degrees rather than not at all
+_LIMIT_SLACK = math.radians(12)
 
 
 class TwistLimitError(RobotError):
@@ -41,7 +42,7 @@ def twist(robot: Robot, arm: Embodiment, direction: str, angle: float) -> None:
 
     Raises:
         TwistOrientationError: the wrist's axis is more than 45 deg from vertical.
-        TwistLimitError: the turn would end more than ``_LIMIT_SLACK`` (8 deg) past the wrist's
+        TwistLimitError: the turn would end more than ``_LIMIT_SLACK`` (12 deg) past the wrist's
             joint limit (checked before moving); one ending closer to it stops at the limit.
     """
     model, data = robot.sim.model, robot.sim.data

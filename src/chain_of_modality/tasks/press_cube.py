@@ -214,6 +214,7 @@ _TRIAL_Y = (0.42, 0.64)  # [m]
 _LAYOUT_TRIES = 20
 _PRESSED = 0.001  # [m] a cube this far down is being pressed
 _RELEASED = 0.0005  # [m] ...and the press is over when it is back within this
+_PRESSED_BY = 0.3  # [N] a cube sunk past _PRESSED counts as pressed only while something pushes it
 
 
 def reference() -> PressCubeVariation:
@@ -272,7 +273,9 @@ class PressJudge:
             depth = -float(sim.data.qpos[adr])
             press = self._open.get(index)
             if press is None and depth > _PRESSED:
-                name = self._cubes[index][0]
+                name, cube, rest = self._cubes[index]
+                if sim.contact_force(cube, rest) < _PRESSED_BY:
+                    continue  # the cube settling on its spring, touched by nothing: not a press
                 press = self._open[index] = {
                     "cube": name,
                     "time": round(sim.time, 3),
@@ -282,7 +285,7 @@ class PressJudge:
                 self.presses.append(press)
             if press is None:
                 continue
-            _, cube, rest = self._cubes[index]
+            name, cube, rest = self._cubes[index]
             press["newtons"] = max(press["newtons"], round(sim.contact_force(cube, rest), 2))
             press["depth_mm"] = max(press["depth_mm"], round(depth * 1000, 2))
             if depth < _RELEASED:
