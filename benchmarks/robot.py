@@ -33,7 +33,7 @@ from chain_of_modality.trials import execute  # noqa: E402
 def main() -> None:
     """Run the oracle and pipeline trials and print one table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=20, help="oracle trials a task")
+    parser.add_argument("--trials", type=int, default=20, help="oracle trials a task (0: none)")
     parser.add_argument("--demos", type=int, default=10, help="synthetic demos a task for the pipeline")
     parser.add_argument("--demo-trials", type=int, default=2, help="trials per demo")
     parser.add_argument("--out", type=Path, default=None, help="demo folder (reused between runs)")
@@ -46,7 +46,7 @@ def main() -> None:
         task = get_task(name)
         oracle = task.robot.oracle(task.robot.reference())
         row = {"task": name}
-        for unseen in (False, True):
+        for unseen in (False, True) if args.trials else ():
             started = time.perf_counter()
             report = execute(oracle, task, args.trials, 0, unseen=unseen)
             seconds = (time.perf_counter() - started) / args.trials
