@@ -33,7 +33,8 @@ CAMERA = "top"
 _SIZE = (640, 480)  # [px] width, height
 _TABLE_CLEARANCE = 0.005  # [m] points this close to the table top belong to the table
 _COVER_HEIGHT = 0.005  # [m] a surface this much above an object's top, inside its box, covers it
-_HIDDEN_SHARE = 0.3  # an object showing less than this share of its last seen pixels is hidden
+_HIDDEN_SHARE = 0.9  # an object showing less than this share of its last seen pixels, with the robot
+# in front of it, is (partly) hidden by the robot: the last full sighting is the better estimate
 
 
 class Location(tuple):
