@@ -9,7 +9,10 @@ from __future__ import annotations
 import re
 
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.robot.robots import ROBOTS
+from chain_of_modality.robot.sim import Simulation
 from chain_of_modality.tasks import Variation
+from chain_of_modality.tasks.scene import table_spec
 from chain_of_modality.trials import make_trial
 
 _IMPORT = re.compile(r"^from skills import .*$", re.MULTILINE)
@@ -25,3 +28,10 @@ def run_here(source: str, task: str, variation: Variation, robot: str = "aloha")
     except ChainOfModalityError as failure:
         error = str(failure)
     return trial.finish(error)
+
+
+def table_with(robot: str = "aloha") -> Simulation:
+    """A simulation of the bare table with the robot on it (no task objects)."""
+    spec = table_spec()
+    ROBOTS[robot].attach(spec)
+    return Simulation.from_spec(spec)

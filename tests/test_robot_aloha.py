@@ -2,9 +2,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from chain_of_modality.robot.aloha import ALOHA_ARMS, Embodiment, aloha_spec, attach_aloha
-from chain_of_modality.robot.sim import Simulation
-from chain_of_modality.tasks.scene import table_spec
+from chain_of_modality.robot.aloha import ALOHA_ARMS, Embodiment, aloha_spec
+from robot_support import table_with
 
 
 def test_aloha_spec_has_named_arms_actuators_and_sites():
@@ -21,7 +20,7 @@ def test_aloha_spec_has_named_arms_actuators_and_sites():
 
 
 def test_attached_scene_compiles_and_steps_without_warnings():
-    sim = Simulation.from_spec(attach_aloha(table_spec()))
+    sim = table_with()
     sim.reset_home(ALOHA_ARMS.values())
     start = {name: sim.site_pos(arm.end_effector) for name, arm in ALOHA_ARMS.items()}
     sim.run_for(1.0)

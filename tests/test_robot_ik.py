@@ -2,11 +2,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from chain_of_modality.robot.aloha import ALOHA_ARMS, attach_aloha
+from chain_of_modality.robot.aloha import ALOHA_ARMS
 from chain_of_modality.robot.errors import UnreachableTargetError
 from chain_of_modality.robot.ik import plan_motion, solve_ik
-from chain_of_modality.robot.sim import Simulation
-from chain_of_modality.tasks.scene import table_spec
+from robot_support import table_with
 
 TARGETS = [
     ("left", (-0.15, 0.45, 0.1)),
@@ -19,7 +18,7 @@ TARGETS = [
 
 @pytest.fixture(scope="module")
 def sim():
-    sim = Simulation.from_spec(attach_aloha(table_spec()))
+    sim = table_with()
     sim.reset_home(ALOHA_ARMS.values())
     return sim
 

@@ -3,15 +3,14 @@ import math
 import numpy as np
 import pytest
 
-from chain_of_modality.robot.aloha import ALOHA_ARMS, attach_aloha
+from chain_of_modality.robot.aloha import ALOHA_ARMS
 from chain_of_modality.robot.errors import SimulationDivergedError
-from chain_of_modality.robot.sim import Simulation
-from chain_of_modality.tasks.scene import table_spec
+from robot_support import table_with
 
 
 @pytest.fixture
 def sim():
-    sim = Simulation.from_spec(attach_aloha(table_spec()))
+    sim = table_with()
     sim.reset_home(ALOHA_ARMS.values())
     return sim
 

@@ -196,17 +196,3 @@ def aloha_spec() -> mujoco.MjSpec:
             joint.armature = _FINGER_ARMATURE
             joint.solref_limit = list(_FINGER_LIMIT_SOLREF)
     return spec
-
-
-def attach_aloha(scene_spec: mujoco.MjSpec) -> mujoco.MjSpec:
-    """Attach both ViperX arms into a scene spec, in the scene's frame (table top at z = 0).
-
-    Args:
-        scene_spec: the scene; it is changed in place.
-
-    Returns:
-        ``scene_spec``, for chaining.
-    """
-    frame = scene_spec.worldbody.add_frame(name="aloha")
-    scene_spec.attach(aloha_spec(), frame=frame, prefix="")
-    return scene_spec

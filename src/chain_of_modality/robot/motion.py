@@ -36,8 +36,7 @@ def quat_from_matrix(rotation: np.ndarray) -> np.ndarray:
 
 def forward(robot: Robot, arm: Embodiment) -> np.ndarray:
     """Unit horizontal vector from the arm's base towards the middle of its workspace (its "front")."""
-    model = robot.sim.model
-    base = robot.sim.data.xpos[model.jnt_bodyid[model.joint(arm.joints[0]).id]]
+    base = robot.sim.arm_base(arm)
     toward = np.array([-base[0], 0.0, 0.0]) if abs(base[0]) > 1e-6 else np.array([0.0, 1.0, 0.0])
     return toward / np.linalg.norm(toward)
 

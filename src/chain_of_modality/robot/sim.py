@@ -146,6 +146,10 @@ class Simulation:
                 found.add(body)
         return frozenset(found)
 
+    def arm_base(self, arm: Embodiment) -> np.ndarray:
+        """World position of the body the arm's first joint turns [m], shape (3,)."""
+        return self.data.xpos[self.model.jnt_bodyid[self.model.joint(arm.joints[0]).id]].copy()
+
     def gripper_bodies(self, arm: Embodiment) -> frozenset[int]:
         """Ids of the arm's gripper: the body its last joint moves, with the fingers and all below."""
         model = self.model

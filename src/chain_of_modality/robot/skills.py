@@ -191,9 +191,7 @@ def _approach_side(
     """From the arm's side, horizontally, at ``_SIDE_GRIP_HEIGHT`` of the object's height."""
     middle = _covered_middle(robot, location)
     point = np.array([middle[0], middle[1], location.high[2] * _SIDE_GRIP_HEIGHT])
-    model = robot.sim.model
-    base = robot.sim.data.xpos[model.jnt_bodyid[model.joint(arm.joints[0]).id]]
-    direction = point[:2] - base[:2]
+    direction = point[:2] - robot.sim.arm_base(arm)[:2]
     direction /= np.linalg.norm(direction)
     start = point - _SIDE_APPROACH * np.array([direction[0], direction[1], 0.0])
     return start, point, side_on(direction)
