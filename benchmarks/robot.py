@@ -21,10 +21,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from chain_of_modality.codegen.compiler import compile_plan  # noqa: E402
-from chain_of_modality.demo.folder import load_demo  # noqa: E402
-from chain_of_modality.pipeline import run_demo  # noqa: E402
-from chain_of_modality.reasoning import AnalysisConfig, analyze  # noqa: E402
+from chain_of_modality.pipeline import analyse_demo, program_for, run_demo  # noqa: E402
 from chain_of_modality.synth.generate import demo_folder_name, generate_demo  # noqa: E402
 from chain_of_modality.tasks import TASKS, get_task  # noqa: E402
 from chain_of_modality.trials import execute  # noqa: E402
@@ -64,7 +61,7 @@ def main() -> None:
                 result = run_demo(
                     demo,
                     analyse=_analyse,
-                    write_program=lambda plan, stages: compile_plan(plan),
+                    write_program=program_for,
                     trials=args.demo_trials,
                     seed=index,
                 )
@@ -83,10 +80,7 @@ def main() -> None:
 def _analyse(path: Path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # synthetic EMG carries a few malformed lines on purpose
-        demo = load_demo(path)
-    with demo:
-        result = analyze(demo, "builtin", AnalysisConfig())
-    return result.plan, dict(result.stages)
+        return analyse_demo(path)
 
 
 def _demo(task: str, out: Path, index: int) -> Path:

@@ -461,17 +461,6 @@ def _make_backend(
     )
 
 
-def _write_program(vlm: str, backend):
-    """``(plan, stages) -> program``: the built-in compiler, or a model given the plan and the API."""
-    from chain_of_modality.codegen.compiler import compile_plan
-
-    if vlm == "builtin":
-        return lambda plan, stages: compile_plan(plan)
-    from chain_of_modality.codegen.model import generate_program
-
-    return lambda plan, stages: generate_program(plan, stages, backend).source
-
-
 @app.command()
 def codegen(
     plan: Annotated[Path, typer.Argument(help="plan.json to write a robot program for.")],
@@ -495,13 +484,14 @@ def codegen(
     """Write a robot program for a plan: folded loops, Find and Move_to where a skill needs them."""
     from chain_of_modality._atomic import write_text_atomic
     from chain_of_modality.codegen.validate import validate_program
+    from chain_of_modality.pipeline import program_for
     from chain_of_modality.plan import load_plan
     from chain_of_modality.robot.api import SKILL_NAMES
 
     loaded = load_plan(plan)
     stages = json.loads(analysis.read_text(encoding="utf-8")) if analysis is not None else {}
-    backend = None if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
-    program = _write_program(vlm, backend)(loaded, stages)
+    backend = "builtin" if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
+    program = program_for(loaded, stages, backend)
     validate_program(program, SKILL_NAMES)
     if out is None:
         print(program, end="")
@@ -601,16 +591,13 @@ def run(
     as_json: JsonLastOption = False,
 ) -> None:
     """Learn a program from one demonstration and run it on the robot: analyse, write code, execute."""
-    from chain_of_modality.demo.folder import load_demo
-    from chain_of_modality.pipeline import run_demo
-    from chain_of_modality.reasoning import AnalysisConfig, analyze
+    from chain_of_modality.pipeline import analyse_demo, program_for, run_demo
 
-    backend = None if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
+    backend = "builtin" if vlm == "builtin" else _make_backend(vlm, base_url, no_cache, None, timeout, 4)
 
     def analyse(path: Path):
-        with load_demo(path) as loaded, _err.status(f"analysing {path} with {vlm}"):
-            result = analyze(loaded, backend or "builtin", AnalysisConfig())
-        return result.plan, dict(result.stages)
+        with _err.status(f"analysing {path} with {vlm}"):
+            return analyse_demo(path, backend)
 
     progress, advance = _trial_progress(trials)
     with progress:
@@ -618,7 +605,7 @@ def run(
             demo,
             task=task,
             analyse=analyse,
-            write_program=_write_program(vlm, backend),
+            write_program=lambda plan, stages: program_for(plan, stages, backend),
             trials=trials,
             seed=seed,
             robot=robot,

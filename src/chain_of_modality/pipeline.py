@@ -52,6 +52,30 @@ class RunResult:
         }
 
 
+def analyse_demo(path: Path, backend: Any = "builtin") -> tuple[TaskPlan, dict[str, str]]:
+    """A demo folder's plan and stage analyses by Chain-of-Modality (the default configuration).
+
+    ``backend`` is ``"builtin"`` or a ``VLMBackend``.
+    """
+    from chain_of_modality.demo.folder import load_demo
+    from chain_of_modality.reasoning import AnalysisConfig, analyze
+
+    with load_demo(path) as demo:
+        result = analyze(demo, backend, AnalysisConfig())
+    return result.plan, dict(result.stages)
+
+
+def program_for(plan: TaskPlan, stages: dict[str, str], backend: Any = "builtin") -> str:
+    """The program for a plan: the built-in compiler, or a model given the plan, the analyses and the API."""
+    if backend == "builtin":
+        from chain_of_modality.codegen.compiler import compile_plan
+
+        return compile_plan(plan)
+    from chain_of_modality.codegen.model import generate_program
+
+    return generate_program(plan, stages, backend).source
+
+
 def demo_task(demo: Path, task: str | None) -> tuple[Task, Variation | None]:
     """The task to run in and, for a synthetic demo of that task, the demonstrated variation.
 

@@ -264,10 +264,7 @@ def write_outputs(
 
 def program_unit(payload: dict[str, Any]) -> dict[str, Any]:
     """Worker: analyse the demonstration and write its program; keep the demonstrated scene."""
-    from chain_of_modality.codegen.compiler import compile_plan
-    from chain_of_modality.demo.folder import load_demo
-    from chain_of_modality.pipeline import demo_task
-    from chain_of_modality.reasoning import AnalysisConfig, analyze
+    from chain_of_modality.pipeline import analyse_demo, demo_task, program_for
 
     path = Path(payload["demo"])
     backend: Any = (
@@ -277,17 +274,10 @@ def program_unit(payload: dict[str, Any]) -> dict[str, Any]:
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # synthetic EMG carries a few malformed lines on purpose
-        demo = load_demo(path)
-    with demo:
-        result = analyze(demo, backend, AnalysisConfig())
-    if backend == BUILTIN:
-        program = compile_plan(result.plan)
-    else:
-        from chain_of_modality.codegen.model import generate_program
-
-        program = generate_program(result.plan, dict(result.stages), backend).source
+        plan, stages = analyse_demo(path, backend)
+    program = program_for(plan, stages, backend)
     _, demonstrated = demo_task(path, payload["task"])
-    return {"plan": result.plan.to_text(), "program": program, "demonstrated": demonstrated.to_json()}
+    return {"plan": plan.to_text(), "program": program, "demonstrated": demonstrated.to_json()}
 
 
 def trial_unit(payload: dict[str, Any]) -> dict[str, Any]:
