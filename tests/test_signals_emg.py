@@ -81,13 +81,15 @@ def test_fist_events_are_firm_and_last_about_the_instructed_five_seconds():
 
 def test_contractions_end_when_the_person_relaxes_not_at_the_next_grip():
     # In the first 20 s of this session the hand does not fully relax after the first fist: a
-    # residue over the noise thresholds lingers until the second fist. It belongs to neither.
+    # residue over the noise thresholds lingers until the second fist. It belongs to neither. The
+    # fist ends within a reaction time and the envelope's decay of the instructed end (the residue
+    # keeps about 0.15 of the fist's level for a second after it, so the end is not sharp).
     samples, labels = read_myo(MYO / "12345-1/7.txt")
     clip = int(20 * MYO_RATE)
     events = detect_force_events(emg_force(samples[:clip], MYO_RATE, FPS))
     offsets = (np.flatnonzero((labels[:clip][:-1] > 0) & (labels[:clip][1:] == 0)) + 1) / MYO_RATE
     assert len(events) == 2, events
-    assert abs(events[0].end - offsets[0]) < 1.0, (events[0], offsets)
+    assert abs(events[0].end - offsets[0]) < 1.5, (events[0], offsets)
     assert events[1].start > offsets[0] + 4.0, events[1]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from chain_of_modality.signals._span import Span
-from chain_of_modality.signals.emg import held_level
+from chain_of_modality.signals.emg import held_level, plateau_level
 
 # The rest level is this low percentile of the force: it needs only a tenth of the recording at rest.
 _FLOOR_PERCENTILE = 10.0
@@ -68,7 +68,7 @@ def detect_contractions(
 
     Returns:
         Contractions in time order, each with start and end [s], peak force and the force held
-        (the highest ``HELD_S`` running median within it, at least its median), which sets its tier.
+        (:func:`chain_of_modality.signals.emg.plateau_level`), which sets its tier.
     """
     floor, spread = _rest_floor(values)
     on_level = floor + max(_ON_SIGMAS * spread, _ON_MIN_RISE)
@@ -88,7 +88,7 @@ def detect_contractions(
             a / fps,
             (b - 1) / fps,
             float(values[a:b].max()),
-            max(float(held[a:b].max()), float(np.median(values[a:b]))),
+            plateau_level(values[a:b], fps),
         )
         for a, b in runs
         if values[a:b].max() >= _MIN_PROMINENCE * ceiling

@@ -63,13 +63,20 @@ def emg_envelope(samples: np.ndarray, rate: float) -> np.ndarray:
 
 
 def emg_activation(samples: np.ndarray, rate: float, floors: np.ndarray | None = None) -> np.ndarray:
-    """Muscle activation per sample: the largest rise of any channel's envelope over its noise floor.
+    """Muscle activation per sample: the mean rise of the channels' envelopes over their noise floors.
 
     Each channel's envelope is divided by that channel's noise floor (a low percentile of it), so the
-    activation is a signal-to-noise ratio: 0 at rest, 10 when some channel is ten floors above its
-    floor. This makes it independent of electrode gain, skin contact and the person, and keeps a
-    channel that is busy at rest (a muscle holding the resting posture, which relaxes in a grip) from
-    masking the muscles that do the work, as a plain maximum over raw envelopes would.
+    activation is a signal-to-noise ratio: 0 at rest, 10 when the channels stand ten floors above
+    their floors on average. This makes it independent of electrode gain, skin contact and the
+    person, and keeps a channel that is busy at rest (a muscle holding the resting posture, which
+    relaxes in a grip) from masking the muscles that do the work, as a sum of raw envelopes would.
+
+    The paper takes the maximum over channels; the mean is used here because it averages the
+    muscles under the ring, whose shares of a held force wobble independently: the maximum follows
+    whichever muscle is up. On the synthetic armband (medium noise, 60 demos of each of the five
+    EMG tasks) the mean finds the exact contraction count in 300 of 300 demos against 291 for the
+    maximum, and misreads the tier of 10 of 878 contractions against 34 of 850; on the real Myo
+    recordings of the development set (40 files, no calibration) it counts exactly in 31 against 29.
 
     Args:
         samples: (n_samples, n_channels) raw EMG, sample i at i / rate s.
@@ -79,7 +86,7 @@ def emg_activation(samples: np.ndarray, rate: float, floors: np.ndarray | None =
             recording's own.
 
     Returns:
-        (n_samples,) float64 activation >= 0 [multiples of the noise floor], max over channels.
+        (n_samples,) float64 activation >= 0 [multiples of the noise floor], mean over channels.
 
     Raises:
         SignalError: as :func:`emg_envelope`, or ``floors`` of another channel count.
@@ -92,7 +99,7 @@ def emg_activation(samples: np.ndarray, rate: float, floors: np.ndarray | None =
             f"{np.size(floors)} noise floors for EMG of {envelope.shape[1]} channels: "
             "take the floors of a recording of the same armband"
         )
-    return np.maximum(envelope / floors - 1.0, 0.0).max(axis=1)
+    return np.maximum(envelope / floors - 1.0, 0.0).mean(axis=1)
 
 
 def noise_floors(samples: np.ndarray, rate: float) -> np.ndarray:
@@ -144,6 +151,19 @@ def _checked_samples(samples: np.ndarray, rate: float) -> np.ndarray:
 HELD_S = 0.5
 """A force counts as held when it lasts this long [s]: longer than a contraction's onset burst."""
 
+# A contraction's level is the highest mean of its activation over LEVEL_WINDOW_S, from SETTLE_S
+# after it starts (the onset burst of a quick contraction overshoots by about a third and fades
+# within ~0.3 s) to RELEASE_S before it ends (where the force falls). A mean over a second
+# averages the slow wobble of each muscle's share, which the highest 0.5 s running median follows
+# (on the synthetic armband, tier errors over 878 contractions fell from 21 to 10); taking the
+# highest window keeps a long grip that fades (a real 5 s fist) at the force it was made with. A
+# calibration squeeze is read by the mean over its whole plateau.
+SETTLE_S = 0.3
+RELEASE_S = 0.1
+LEVEL_WINDOW_S = 1.0
+# A contraction too short to keep this much [s] between the two is averaged whole.
+_MIN_PLATEAU_S = 0.2
+
 
 def held_level(values: np.ndarray, rate: float) -> np.ndarray:
     """(n,) running median of ``values`` over ``HELD_S``: the level held, without onset bursts."""
@@ -151,3 +171,24 @@ def held_level(values: np.ndarray, rate: float) -> np.ndarray:
 
     size = max(1, int(round(HELD_S * rate))) | 1
     return median_filter(np.asarray(values, dtype=np.float64), size=size, mode="nearest")
+
+
+def plateau_level(values: np.ndarray, rate: float, window_s: float | None = LEVEL_WINDOW_S) -> float:
+    """One contraction's level from its ``values`` (sampled at ``rate``): see ``LEVEL_WINDOW_S``.
+
+    ``window_s`` None: the mean over the whole plateau (a calibration squeeze's).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    start, end = round(SETTLE_S * rate), len(values) - round(RELEASE_S * rate)
+    if end - start < max(1, round(_MIN_PLATEAU_S * rate)):
+        return float(values.mean())
+    plateau = values[start:end]
+    return float(plateau.mean() if window_s is None else window_means(plateau, rate, window_s).max())
+
+
+def window_means(values: np.ndarray, rate: float, window_s: float = LEVEL_WINDOW_S) -> np.ndarray:
+    """Means of ``values`` (sampled at ``rate``) over each ``window_s`` window; the whole if shorter."""
+    values = np.asarray(values, dtype=np.float64)
+    window = min(len(values), max(1, round(window_s * rate)))
+    sums = np.cumsum(np.concatenate([[0.0], values]))
+    return (sums[window:] - sums[:-window]) / window

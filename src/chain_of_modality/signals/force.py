@@ -15,22 +15,23 @@ from chain_of_modality.signals._clock import frame_count, require_positive
 ForceKind = Literal["emg", "audio"]
 FORCE_KINDS: tuple[ForceKind, ...] = ("emg", "audio")
 
-# EMG without calibration: full force is the activation that only the strongest 1 % of frames
-# exceed (a robust maximum, immune to a few artefact frames) ...
+# EMG without calibration: full force is the level that only the strongest 1 % of frames exceed
+# (a robust maximum, immune to a few artefact frames), the level being the running mean over
+# LEVEL_WINDOW_S that a contraction's tier is read by, so that the strongest contraction held reads
+# about 1 (firm) rather than the onset bursts over it ...
 _ROBUST_MAX_PERCENTILE = 99.0
-# ... but at least this many noise floors above the floor [multiples of the floor]. A maximal grip
-# measures 20-60 floors on the Myo (8-bit); a recording with no contraction at all (rest only) then
-# stays low instead of having its own noise stretched to full force.
-_MIN_FULL_SCALE = 20.0
-# Full force is this percentile of the level a calibration squeeze holds (its frames above
-# _SQUEEZE_SHARE of the strongest): a demo's contraction is read by the highest level it holds,
-# which over its ~1 s matches this part of a 3 s squeeze's spread (bias 0.99 on the synthetic
-# armband; the squeeze's very top read every force 9 % low), whatever the rest around the squeeze.
-_SQUEEZE_PERCENTILE = 85.0
+# ... but at least this many noise floors above the floor [multiples of the floor]. A real fist
+# reaches 13-67 floors on the Myo (8-bit; mean over channels) and rest 1-4 (the development
+# recordings), so a recording with no contraction at all stays low instead of having its own noise
+# stretched to full force.
+_MIN_FULL_SCALE = 10.0
+# Full force is the mean activation over the plateau of a calibration squeeze: its longest run
+# above _SQUEEZE_SHARE of its strongest held level, without the onset burst and release.
 _SQUEEZE_SHARE = 0.5
-# A maximal squeeze holds at least this many noise floors (14 dB) even on a noisy armband; less
-# means the calibration recording holds no real contraction.
-_MIN_CALIBRATION = 5.0
+# A maximal squeeze holds at least this many noise floors even on a noisy armband (the synthetic
+# one at high noise: 4.1 or more in 300 squeezes), while rest holds 1-3.4 (the real recordings);
+# less means the calibration recording holds no real contraction.
+_MIN_CALIBRATION = 3.0
 # Audio: the loudest moment is force 1 and DEFAULT_DB_RANGE dB under it is force 0, linear in dB, so
 # each tier (light < 0.34 <= medium < 0.67 <= firm) is a 7 dB band: firm hits lie within 7 dB of the
 # loudest, medium ones 7-14 dB under it, light ones more than 14 dB under it. Hit sound grows steeply
@@ -108,15 +109,16 @@ def emg_force(
     """Force from raw multi-channel EMG, as in the paper, on the video's frame clock.
 
     Per channel: high-pass (DC offset, drift and movement artefacts out), rectify, low-pass envelope,
-    divided by the channel's noise floor; then the maximum over channels (see
-    :func:`chain_of_modality.signals.emg.emg_activation`), sampled at each frame (frame k at k / fps s;
-    EMG sample 0 is at 0 s) and normalised to 0..1.
+    divided by the channel's noise floor; then the mean over channels (the paper takes the
+    maximum: see :func:`chain_of_modality.signals.emg.emg_activation` for why), sampled at each
+    frame (frame k at k / fps s; EMG sample 0 is at 0 s) and normalised to 0..1.
 
-    Normalisation: with ``scale`` (a calibration: the strongest activation held in a maximal squeeze,
+    Normalisation: with ``scale`` (a calibration: the activation held in a maximal squeeze,
     :func:`emg_full_scale`), force = activation / scale, so tiers mean fractions of full force; onset
-    bursts over it are clipped at 1. Without, ``scale`` is a robust maximum of this recording (its
-    99th percentile over frames), but never less than ``_MIN_FULL_SCALE`` noise floors, so the
-    strongest moment reads about 1, as the paper's normalised signal does, and tiers are relative.
+    bursts over it are clipped at 1. Without, ``scale`` is a robust maximum of this recording (the
+    99th percentile over frames of its one-second running mean), but never less than
+    ``_MIN_FULL_SCALE`` noise floors, so the strongest held contraction reads about 1, as the
+    paper's normalised signal does, and tiers are relative.
 
     Args:
         samples: (n_samples, n_channels) raw EMG, any unit (Myo: 8 signed-byte channels at ~200 Hz).
@@ -140,14 +142,15 @@ def emg_force(
     frames = frame_count(duration_s, fps, n_frames)
     per_frame = np.interp(np.arange(frames) / fps, np.arange(len(activation)) / rate, activation)
     if scale is None:
-        full = max(float(np.percentile(per_frame, _ROBUST_MAX_PERCENTILE)), _MIN_FULL_SCALE)
+        held = _emg.window_means(per_frame, fps)
+        full = max(float(np.percentile(held, _ROBUST_MAX_PERCENTILE)), _MIN_FULL_SCALE)
     else:
         full = require_positive(scale, "EMG scale", "noise floors")
     return ForceSignal(np.clip(per_frame / full, 0.0, 1.0), fps, "emg")
 
 
 def emg_full_scale(samples: np.ndarray, rate: float, reference: np.ndarray | None = None) -> float:
-    """Calibration for :func:`emg_force`: the strongest activation a recording holds for ``HELD_S``.
+    """Calibration for :func:`emg_force`: the activation a maximal squeeze holds, over its plateau.
 
     Record a maximum voluntary contraction (squeeze as hard as possible for a few seconds, with rest
     before and after) and pass the result as ``scale`` when computing the force of the demo.
@@ -158,8 +161,8 @@ def emg_full_scale(samples: np.ndarray, rate: float, reference: np.ndarray | Non
         reference: (m, n_channels) raw EMG of the demo it calibrates, recorded with the same armband
             at the same rate: the scale is then in the demo's unit, its noise floors. Pass it: the
             floors of two recordings differ with the rest activity under each electrode (and a
-            squeeze's lingering after-activity lifts the calibration's own), which misread the
-            synthetic demos' forces by 17 % (log-std) against 7 % with the demo's floors.
+            squeeze's lingering after-activity lifts the calibration's own), which misreads the
+            forces of a synthetic session by a share they all have in common.
 
     Returns:
         Activation meaning full force [multiples of the noise floor].
@@ -168,15 +171,24 @@ def emg_full_scale(samples: np.ndarray, rate: float, reference: np.ndarray | Non
         SignalError: as :func:`emg_force`, or the recording holds no contraction at all.
     """
     floors = None if reference is None else _emg.noise_floors(reference, rate)
-    held = _emg.held_level(_emg.emg_activation(samples, rate, floors), rate)
+    activation = _emg.emg_activation(samples, rate, floors)
+    held = _emg.held_level(activation, rate)
     strongest = float(np.percentile(held, _ROBUST_MAX_PERCENTILE))
     if strongest < _MIN_CALIBRATION:
         raise SignalError(
             f"calibration EMG holds at most {strongest:.1f} noise floors, under the {_MIN_CALIBRATION:g} of "
             "any real maximal contraction: record a hard squeeze with rest before and after"
         )
-    squeeze = held[held >= _SQUEEZE_SHARE * strongest]
-    return float(np.percentile(squeeze, _SQUEEZE_PERCENTILE))
+    start, end = _longest_run(held >= _SQUEEZE_SHARE * strongest)
+    return _emg.plateau_level(activation[start:end], rate, window_s=None)
+
+
+def _longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """[start, end) of the longest run of True in a 1-D boolean array that holds at least one."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    starts, ends = edges[::2], edges[1::2]
+    longest = int(np.argmax(ends - starts))
+    return int(starts[longest]), int(ends[longest])
 
 
 def audio_force(

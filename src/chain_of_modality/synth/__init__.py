@@ -13,8 +13,10 @@
 Nothing heavy is imported here; import the module you need.
 """
 
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 """Bumped whenever the same seed would give a different demo; ``synth.json`` records it.
 
 v2: the EMG calibration is in the demo's noise floors; pressing cubes is one hand's by default.
+v3: ``emg.scale`` is the squeeze's plateau mean of the EMG activation averaged over channels (it
+was the maximum over channels), so demos of v2 would read every force too low.
 """
