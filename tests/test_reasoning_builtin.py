@@ -225,7 +225,7 @@ def test_a_grasp_to_twist_again_implies_the_unseen_wind_back():
     assert len(_wind_back(cycle + other_way)) == 5  # turning back while holding needs no wind-back
 
 
-def _turning_grip(pitch_deg, turn_deg, lift=0.0):
+def _turning_grip(pitch_deg, turn_deg, lift=0.0, start_deg=120.0, frames=40):
     """(n, 2, 2) pixels of thumb and middle tips turning about a vertical axis below a pitched camera."""
     import numpy as np
 
@@ -237,12 +237,12 @@ def _turning_grip(pitch_deg, turn_deg, lift=0.0):
         np.array([0.0, np.sin(pitch), np.cos(pitch)]),
         np.array([0.0, np.cos(pitch), -np.sin(pitch)]),
     )
-    angles = np.radians(120.0 + np.linspace(0.0, turn_deg, 40))
+    angles = np.radians(start_deg + np.linspace(0.0, turn_deg, frames))
     axis = np.array([0.08, 0.3, -0.3])  # right, ahead of and below the camera [m]
     pixels = []
     for sign, height in ((-1.0, 0.0), (1.0, lift)):  # thumb, middle on opposite sides of the axis
         points = axis + np.stack(
-            [sign * 0.03 * np.cos(angles), sign * 0.03 * np.sin(angles), np.full(40, height)], 1
+            [sign * 0.03 * np.cos(angles), sign * 0.03 * np.sin(angles), np.full(frames, height)], 1
         )
         depth = points @ forward
         pixels.append(
@@ -251,44 +251,67 @@ def _turning_grip(pitch_deg, turn_deg, lift=0.0):
     return np.stack(pixels, axis=1), camera
 
 
-def test_twists_are_read_on_the_table_plane_not_on_screen():
+def _on_screen_turn(tips):
     import numpy as np
 
-    from chain_of_modality.reasoning.twist_view import view_pitch, wrist_turns
-
-    tips, camera = _turning_grip(40.0, 90.0)
     line = tips[:, 1] - tips[:, 0]
-    on_screen = np.degrees(np.unwrap(np.arctan2(-line[:, 1], line[:, 0])))
-    assert abs(on_screen[-1] - on_screen[0] - 90.0) > 20.0, (
-        "the view must distort the turn for the test to bite"
-    )
-    assert view_pitch([tips], camera) == pytest.approx(40.0, abs=2.0)  # one height: the span holds
+    angle = np.degrees(np.unwrap(np.arctan2(-line[:, 1], line[:, 0])))
+    return angle[-1] - angle[0]
+
+
+@pytest.mark.parametrize("pitch", [25.0, 40.0, 65.0])
+def test_twists_are_read_as_the_wrists_turn_not_the_turn_on_screen(pitch):
+    from chain_of_modality.reasoning.twist_view import wrist_turns
+
+    tips, camera = _turning_grip(pitch, 90.0)
+    if pitch < 60.0:
+        assert abs(_on_screen_turn(tips) - 90.0) > 15.0, "the view must distort the turn for the test to bite"
     (turn,) = wrist_turns([tips], camera)
-    assert turn == pytest.approx(90.0, abs=15.0)
-    assert abs(turn - 90.0) < abs(on_screen[-1] - on_screen[0] - 90.0) - 5.0
+    assert turn == pytest.approx(90.0, abs=2.0)
 
 
-def test_tips_at_two_heights_turn_about_a_centre_off_the_line_of_sight():
-    """The height step shifts the line along the ray to the grip (off to the side of the image
-    centre here), so its turning centre is found in both directions, not on the line of sight."""
+def test_tips_at_two_heights_still_give_the_wrists_turn():
+    """The middle tip 1.2 cm above the thumb's (the hand tilted): the tips' ellipses differ."""
+    from chain_of_modality.reasoning.twist_view import wrist_turns
+
+    tips, camera = _turning_grip(40.0, 150.0, lift=0.012)
+    (turn,) = wrist_turns([tips], camera)
+    assert turn == pytest.approx(150.0, abs=3.0)
+
+
+def test_the_twists_of_a_hand_share_one_axis_and_the_tracker_noise_is_tolerated():
+    """Three twists of one grip, each read with a tracker's pixel noise and one guessed tip."""
     import numpy as np
 
-    from chain_of_modality.reasoning.twist_view import _net_turn, _plane_lines, _turning_centre
+    from chain_of_modality.reasoning.twist_view import wrist_turns
 
-    tips, camera = _turning_grip(40.0, 90.0, lift=0.012)
-    lines = _plane_lines(tips, camera, 40.0)
-    centre = _turning_centre(lines)
-    assert abs(centre[0]) > 0.005  # sideways of the line of sight
-    assert _net_turn(lines - centre) == pytest.approx(90.0, abs=1.0)
-    on_sight = np.array([0.0, centre[1]])
-    assert abs(_net_turn(lines - on_sight) - 90.0) > 2.0  # the constraint the fit no longer makes
+    rng = np.random.default_rng(0)
+    twists = []
+    for start in (100.0, 110.0, 95.0):
+        tips, camera = _turning_grip(35.0, -120.0, start_deg=start, frames=25)
+        tips = tips + rng.normal(0.0, 1.5, tips.shape)
+        tips[12, 1] += 12.0  # a hidden tip guessed far off
+        twists.append(tips)
+    turns = wrist_turns(twists, camera)
+    assert turns == pytest.approx([-120.0] * 3, abs=12.0)
 
 
-def test_a_short_twist_tells_no_pitch():
+def test_a_short_twist_tells_no_view():
     from chain_of_modality.reasoning.twist_view import wrist_turns
 
     tips, camera = _turning_grip(40.0, 90.0)
     assert wrist_turns([tips[:4]], camera) is None
+
+
+def test_a_twist_too_short_to_read_among_long_ones_reads_nan():
+    import math
+
+    from chain_of_modality.reasoning.twist_view import wrist_turns
+
+    tips, camera = _turning_grip(40.0, 90.0)
+    long_turn, short_turn = wrist_turns([tips, tips[:1]], camera)
+    assert long_turn == pytest.approx(90.0, abs=2.0)
+    assert math.isnan(short_turn)
 
 
 def test_repeated_grasps_after_letting_go_share_their_median_tier():

@@ -390,10 +390,10 @@ def _seen_from_above(
 ) -> list[_EventReading]:
     """The readings with the wrist's turn of each twist in place, read through the camera.
 
-    The contractions that turn the grip in place (a carry's turn is the arm swinging) are read on
-    the table plane (:mod:`~chain_of_modality.reasoning.twist_view`), with the camera pitch that
-    keeps their grips' span steady. Without intrinsics, tips, or a pitch the twists tell, the
-    on-screen turn stands.
+    The contractions that turn the grip in place (a carry's turn is the arm swinging) are fitted
+    as one rigid grip turning about a vertical axis through the camera
+    (:mod:`~chain_of_modality.reasoning.twist_view`). Without intrinsics, tips, or twists long
+    enough to tell the view, the on-screen turn stands.
     """
     twisting = [i for i, r in enumerate(readings) if abs(r.rotation) >= MIN_TWIST_DEG and not travels[i]]
     if camera is None or trace.tips is None or not twisting:

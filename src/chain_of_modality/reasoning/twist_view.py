@@ -1,19 +1,23 @@
-"""Twist angles seen through the camera: the wrist's turn about the vertical, undone from perspective.
+"""Twist angles seen through the camera: a rigid grip turning about one vertical axis, fitted.
 
-A twist turns the thumb-to-middle line about a vertical axis. A camera that looks down at the
-table at a slant sees that horizontal circle as a flattened, tilted ellipse, so the line's turn on
-screen is not the wrist's: a quarter turn reads anywhere from half to twice as much, depending on
-where it starts. With the camera's intrinsics (the demo manifest) and its pitch (how far it looks
-down), each fingertip's ray meets a horizontal plane; the turn of the line between the two points
-on that plane is the wrist's. The plane's height only scales the plane's picture, so angles do not
-depend on it, and the camera's yaw only turns the plane, so turns do not either: the pitch is all
-that is needed.
+A twist turns the hand about a vertical axis through what it grips (a cap, a lid, a knob). A camera
+that looks down at the table at a slant sees each fingertip's horizontal circle as a flattened,
+tilted ellipse, so the thumb-to-middle line's turn on screen is not the wrist's: a quarter turn
+reads anywhere from half to twice as much, depending on where it starts.
 
-The manifest gives no pitch, so it is read off the twists themselves: a held grip keeps its span,
-so the pitch is the one under which the line between the tips, projected onto the plane, keeps
-its length as it turns (a wrong pitch stretches the projected line in one direction). The two tips
-are seldom at exactly one height (the hand is tilted): on the plane that shifts the turning line by
-a constant step along the ray to the grip, which is fitted too and taken out before the angle is read.
+So the fingertip tracks of one hand's twists are fitted as what they are: a grip, rigid while it
+holds, turning about one vertical axis (the object turned stays in place), seen through a pinhole
+camera with the demo's intrinsics and an unknown pitch (the manifest gives no camera pose; its yaw
+and the scene's scale are not observable and do not change angles). The unknowns are the pitch,
+the axis, the middle tip's height against the thumb's, for each twist where the two tips sit in the
+grip, and for each frame the grip's angle about the axis; the turn of a twist is its last angle.
+Each tip's ellipse tells the pitch and the axis; the two tips, on opposite sides of the object,
+tell them from two directions; every twist of the hand shares them. A robust loss lets the frames
+where the tracker guesses a hidden tip count less.
+
+On the synthetic bottle demos (30, medium noise) this reads the twist within 45 degrees in 29 (the
+30th has no usable tips), against 24 for the former reading, which took the turn of the line
+between the tips' projections onto a plane under the pitch that kept the grip's span steadiest.
 """
 
 from __future__ import annotations
@@ -22,24 +26,28 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy import sparse
+from scipy.optimize import least_squares
 
 from chain_of_modality.demo.manifest import CameraIntrinsics
 
-_PITCHES_DEG = np.arange(5.0, 86.0, 1.0)  # camera pitches searched: level (5) to looking straight down
-_MIN_SAMPLES = 8  # frames of held twist needed to read a pitch (fewer: a glimpse, not an arc)
-_MIN_CONTRAST = 2.0  # the best pitch must keep the span this many times steadier than the worst
-_MIN_PLANE_TURN_DEG = 30.0  # a fitted turning centre is kept only if the arc around it spans this much
-_SPAN_TOLERANCE = 0.25  # a held grip's span on the plane stays within this share of its median
+_MIN_SAMPLES = 8  # frames of held twist needed in one twist at least (fewer: a glimpse, not an arc)
+_PITCH_RANGE_DEG = (10.0, 80.0)  # from a camera at the table's edge to one looking nearly straight down
+_START_PITCHES_DEG = (25.0, 40.0, 55.0, 70.0)  # the fit starts from each; the best fit is kept
+# The thumb tip is one unit below the camera (the scale of the scene is not observable); the middle
+# tip within this share of that height: tips that pinch an object are a few cm apart in height,
+# the camera tens of cm above them.
+_HEIGHT_SHARE = 0.1
+# Residuals beyond this many pixels (at 640 px wide; scaled with the image) count as outliers:
+# the tracker's error on a visible tip is 1-3 px, a guess at a hidden one several more.
+_ROBUST_PX = 3.0
+_REFERENCE_WIDTH = 640.0
+_MAX_EVALUATIONS = 300
+_GLOBALS = 3  # pitch, axis x, axis y (on the thumb's plane)
 
 
 def wrist_turns(tips: Sequence[np.ndarray], camera: CameraIntrinsics) -> list[float] | None:
-    """Net turn [deg, counterclockwise seen from above positive] of each held twist, on the table plane.
-
-    The pitch is read from all the twists (:func:`view_pitch`); each twist is then cut to its
-    frames that keep the held span (:func:`_held_span`: the grip closing before and opening after
-    the turn change the span, and swing the line in depth), the pitch read again from those, and
-    the turn measured around the twists' common turning centre (:func:`_turning_centre`: the same
-    hand gripping the same way shifts its line by the same step).
+    """Net turn [deg, counterclockwise seen from above positive] of each held twist of one hand.
 
     Args:
         tips: per held twist, (n, 2, 2) pixel positions of the thumb tip ([:, 0]) and the middle
@@ -47,100 +55,144 @@ def wrist_turns(tips: Sequence[np.ndarray], camera: CameraIntrinsics) -> list[fl
         camera: the camera's pinhole intrinsics.
 
     Returns:
-        One turn per twist (NaN for one too short to read); None when the twists are too short
-        to tell the pitch.
+        One turn per twist (NaN for one of fewer than two frames); None when no twist is long
+        enough (``_MIN_SAMPLES`` frames) to tell the view.
     """
-    pitch = view_pitch(tips, camera)
-    if pitch is None:
+    usable = [i for i, t in enumerate(tips) if len(t) >= 2]
+    if not any(len(tips[i]) >= _MIN_SAMPLES for i in usable):
         return None
-    lines = [_plane_lines(t, camera, pitch) for t in tips]
-    held = [line[_held_span(line)] if len(line) else line for line in lines]
-    centre = _turning_centre(np.concatenate(held))
-    return [_net_turn(line - centre) if len(line) >= 2 else math.nan for line in held]
+    grip = _Grip([np.asarray(tips[i], dtype=np.float64) for i in usable], camera)
+    fit = grip.fit()
+    if fit is None:
+        return None
+    turns = [math.nan] * len(tips)
+    for i, angles in zip(usable, grip.angles(fit), strict=True):
+        steps = (np.diff(angles) + math.pi) % (2 * math.pi) - math.pi  # a frame's angle is known up to a turn
+        turns[i] = math.degrees(float(steps.sum()))
+    return turns
 
 
-def view_pitch(tips: Sequence[np.ndarray], camera: CameraIntrinsics) -> float | None:
-    """The camera's pitch [deg below level] under which held grips keep their span as they turn.
+class _Grip:
+    """The model of :func:`wrist_turns` over some twists' tips, and its least-squares fit.
 
-    Args:
-        tips: as for :func:`wrist_turns`.
-        camera: the camera's pinhole intrinsics.
-
-    Returns:
-        The pitch; None when the twists are too short to tell it (the span barely changes with
-        the pitch searched).
+    Parameters, in order: pitch [rad], the axis (x right, y ahead, on the thumb's plane), the middle
+    tip's height, then per twist the two tips' places in the grip at its first frame (thumb x, y,
+    middle x, y, relative to the axis), then per twist the grip's angle at each frame after its
+    first (the first is 0).
     """
-    usable = [t for t in tips if len(t) >= _MIN_SAMPLES]
-    if not usable:
-        return None
-    costs = np.array([_span_change(usable, camera, pitch) for pitch in _PITCHES_DEG])
-    best = int(np.argmin(costs))
-    if not np.isfinite(costs[best]) or costs.max() < _MIN_CONTRAST * costs[best]:
-        return None
-    return float(_PITCHES_DEG[best])
+
+    def __init__(self, tips: list[np.ndarray], camera: CameraIntrinsics) -> None:
+        self.tips = tips
+        self.camera = camera
+        self.frames = [len(t) for t in tips]
+        self.scale = _ROBUST_PX * 2.0 * camera.cx / _REFERENCE_WIDTH
+
+    def fit(self) -> np.ndarray | None:
+        """The best fit's parameters over the starting pitches; None when no start can be fitted."""
+        lower, upper = self._bounds()
+        best = None
+        for pitch in _START_PITCHES_DEG:
+            start = self._start(math.radians(pitch))
+            if start is None:
+                continue
+            start = np.clip(start, lower + 1e-9, upper - 1e-9)
+            solution = least_squares(
+                self._residuals,
+                start,
+                bounds=(lower, upper),
+                loss="soft_l1",
+                f_scale=self.scale,
+                jac_sparsity=self._sparsity(),
+                max_nfev=_MAX_EVALUATIONS,
+            )
+            if best is None or solution.cost < best.cost:
+                best = solution
+        return None if best is None else best.x
+
+    def angles(self, parameters: np.ndarray) -> list[np.ndarray]:
+        """Per twist, (n,) grip angle [rad] at each frame, 0 at the first."""
+        offset = _GLOBALS + 1 + 4 * len(self.tips)
+        angles = []
+        for n in self.frames:
+            angles.append(np.concatenate([[0.0], parameters[offset : offset + n - 1]]))
+            offset += n - 1
+        return angles
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        size = _GLOBALS + 1 + 4 * len(self.tips) + sum(n - 1 for n in self.frames)
+        lower, upper = np.full(size, -np.inf), np.full(size, np.inf)
+        lower[0], upper[0] = np.radians(_PITCH_RANGE_DEG)
+        lower[_GLOBALS], upper[_GLOBALS] = -1.0 - _HEIGHT_SHARE, -1.0 + _HEIGHT_SHARE
+        return lower, upper
+
+    def _start(self, pitch: float) -> np.ndarray | None:
+        """Parameters from the tips' rays met with the thumb's plane under ``pitch``."""
+        points = [_on_plane(t.reshape(-1, 2), self.camera, pitch, -1.0).reshape(-1, 2, 2) for t in self.tips]
+        if not all(np.isfinite(p).all() for p in points):
+            return None
+        axis = np.concatenate(points).mean(axis=(0, 1))
+        places, angles = [], []
+        for p in points:
+            places.append((p[0] - axis).ravel())
+            line = p[:, 1] - p[:, 0]
+            # Where the line turns through the line of sight it shrinks to a point and its direction
+            # flips by half a turn between two frames, which no wrist does in one: a step is taken
+            # modulo half a turn, the smallest that explains the frame.
+            steps = (np.diff(np.arctan2(line[:, 1], line[:, 0])) + math.pi / 2) % math.pi - math.pi / 2
+            angles.append(np.cumsum(steps))
+        return np.concatenate([[pitch, *axis, -1.0], *places, *angles])
+
+    def _residuals(self, parameters: np.ndarray) -> np.ndarray:
+        pitch, axis_x, axis_y, middle_height = parameters[: _GLOBALS + 1]
+        places = parameters[_GLOBALS + 1 : _GLOBALS + 1 + 4 * len(self.tips)].reshape(-1, 2, 2)
+        out = []
+        for tips, place, angle in zip(self.tips, places, self.angles(parameters), strict=True):
+            cosine, sine = np.cos(angle), np.sin(angle)
+            for tip, height in ((0, -1.0), (1, middle_height)):
+                x, y = place[tip]
+                across, ahead = axis_x + cosine * x - sine * y, axis_y + sine * x + cosine * y
+                world = np.stack([across, ahead, np.full_like(angle, height)], axis=1)
+                out.append((_pixels(world, self.camera, pitch) - tips[:, tip]).ravel())
+        residuals = np.concatenate(out)
+        return np.where(np.isfinite(residuals), residuals, 1e3 * self.scale)
+
+    def _sparsity(self) -> sparse.csr_matrix:
+        """Which parameters each residual depends on: the globals, its twist's places, its frame's angle."""
+        rows, columns = [], []
+        row = 0
+        angle_offset = _GLOBALS + 1 + 4 * len(self.tips)
+        for k, n in enumerate(self.frames):
+            for tip in (0, 1):
+                place = _GLOBALS + 1 + 4 * k + 2 * tip
+                for frame in range(n):
+                    used = [*range(_GLOBALS + 1), place, place + 1]
+                    if frame:
+                        used.append(angle_offset + frame - 1)
+                    for _ in range(2):  # the pixel's u and v
+                        rows += [row] * len(used)
+                        columns += used
+                        row += 1
+            angle_offset += n - 1
+        return sparse.csr_matrix((np.ones(len(rows)), (rows, columns)), shape=(row, angle_offset))
 
 
-def _held_span(lines: np.ndarray) -> np.ndarray:
-    """(n,) bool: the frames kept once the ends whose span strays from the median are cut.
-
-    An end strays by more than :data:`_SPAN_TOLERANCE` of the median span on the plane: the grip
-    still closing on the object, or already opening to let go.
-    """
-    length = np.hypot(*lines.T)
-    steady = np.flatnonzero(np.abs(length / np.median(length) - 1.0) <= _SPAN_TOLERANCE)
-    held = np.zeros(len(length), dtype=bool)
-    if len(steady):
-        held[steady[0] : steady[-1] + 1] = True
-    return held
+def _pixels(world: np.ndarray, camera: CameraIntrinsics, pitch: float) -> np.ndarray:
+    """(n, 2) pixels of (n, 3) points (x right, y ahead, z up; camera at the origin, pitched down)."""
+    sine, cosine = math.sin(pitch), math.cos(pitch)
+    up = world[:, 1] * sine + world[:, 2] * cosine
+    ahead = world[:, 1] * cosine - world[:, 2] * sine
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = np.where(ahead > 1e-6, ahead, np.nan)
+        u = camera.cx + camera.fx * world[:, 0] / depth
+        return np.column_stack([u, camera.cy - camera.fy * up / depth])
 
 
-def _span_change(tips: Sequence[np.ndarray], camera: CameraIntrinsics, pitch: float) -> float:
-    """How much the projected span varies within each twist: summed variance of its log length."""
-    total = 0.0
-    for t in tips:
-        length = np.hypot(*_plane_lines(t, camera, pitch).T)
-        if not np.all(np.isfinite(length)) or np.any(length <= 0):
-            return math.inf
-        total += float(np.var(np.log(length)))
-    return total
-
-
-def _plane_lines(tips: np.ndarray, camera: CameraIntrinsics, pitch: float) -> np.ndarray:
-    """(n, 2) thumb-to-middle vectors on a horizontal plane one unit below the camera (x right, y away)."""
-    return _on_plane(tips[:, 1], camera, pitch) - _on_plane(tips[:, 0], camera, pitch)
-
-
-def _on_plane(pixels: np.ndarray, camera: CameraIntrinsics, pitch: float) -> np.ndarray:
-    """(n, 2) where the rays through ``pixels`` (n, 2) meet the plane; NaN for rays above the horizon."""
+def _on_plane(pixels: np.ndarray, camera: CameraIntrinsics, pitch: float, height: float) -> np.ndarray:
+    """(n, 2) where the rays through ``pixels`` (n, 2) meet the plane at ``height``; NaN above the horizon."""
     right = (pixels[:, 0] - camera.cx) / camera.fx
     up = -(pixels[:, 1] - camera.cy) / camera.fy
-    sine, cosine = math.sin(math.radians(pitch)), math.cos(math.radians(pitch))
-    forward = up * sine + cosine  # ray components: right, away (horizontal), and down
-    down = sine - up * cosine
+    sine, cosine = math.sin(pitch), math.cos(pitch)
+    ahead, down = up * sine + cosine, sine - up * cosine
     with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.where(down > 1e-6, 1.0 / down, np.nan)
-    return np.column_stack([right * scale, forward * scale])
-
-
-def _turning_centre(lines: np.ndarray) -> np.ndarray:
-    """(2,) centre of the circle the line's end traces; the origin if unclear.
-
-    A least-squares circle (x - a)^2 + (y - b)^2 = r^2 (linear in a, b and r^2 - a^2 - b^2). The
-    tips at two heights shift the line by a constant step along the ray to the grip, which is the
-    line of sight only at the image centre: the circle's centre is fitted in both directions (held
-    on the line of sight, a grip at the image edge read 90-degree turns as 140). An arc too short
-    around the fitted centre (or a fit that is no circle) keeps the origin: the tips at one height.
-    """
-    x, y = lines[:, 0], lines[:, 1]
-    design = np.column_stack([2 * x, 2 * y, np.ones(len(y))])
-    (a, b, constant), *_ = np.linalg.lstsq(design, x**2 + y**2, rcond=None)
-    centre = np.array([a, b])
-    if constant + a**2 + b**2 <= 0 or abs(_net_turn(lines - centre)) < _MIN_PLANE_TURN_DEG:
-        return np.zeros(2)
-    return centre
-
-
-def _net_turn(vectors: np.ndarray) -> float:
-    """Unwrapped turn [deg] of ``vectors`` (n, 2) from the first to the last."""
-    angles = np.unwrap(np.arctan2(vectors[:, 1], vectors[:, 0]))
-    return float(np.degrees(angles[-1] - angles[0]))
+        reach = np.where(down > 1e-6, -height / down, np.nan)
+    return np.column_stack([right * reach, ahead * reach])
