@@ -43,7 +43,7 @@ _HEIGHT_SHARE = 0.1
 _ROBUST_PX = 3.0
 _REFERENCE_WIDTH = 640.0
 _MAX_EVALUATIONS = 300
-_GLOBALS = 3  # pitch, axis x, axis y (on the thumb's plane)
+_SHARED = 4  # parameters all twists share: pitch, axis x and y (on the thumb's plane), middle tip height
 
 
 def wrist_turns(tips: Sequence[np.ndarray], camera: CameraIntrinsics) -> list[float] | None:
@@ -90,6 +90,7 @@ class _Grip:
     def fit(self) -> np.ndarray | None:
         """The best fit's parameters over the starting pitches; None when no start can be fitted."""
         lower, upper = self._bounds()
+        sparsity = self._sparsity()
         best = None
         for pitch in _START_PITCHES_DEG:
             start = self._start(math.radians(pitch))
@@ -102,7 +103,7 @@ class _Grip:
                 bounds=(lower, upper),
                 loss="soft_l1",
                 f_scale=self.scale,
-                jac_sparsity=self._sparsity(),
+                jac_sparsity=sparsity,
                 max_nfev=_MAX_EVALUATIONS,
             )
             if best is None or solution.cost < best.cost:
@@ -111,7 +112,7 @@ class _Grip:
 
     def angles(self, parameters: np.ndarray) -> list[np.ndarray]:
         """Per twist, (n,) grip angle [rad] at each frame, 0 at the first."""
-        offset = _GLOBALS + 1 + 4 * len(self.tips)
+        offset = _SHARED + 4 * len(self.tips)
         angles = []
         for n in self.frames:
             angles.append(np.concatenate([[0.0], parameters[offset : offset + n - 1]]))
@@ -119,10 +120,10 @@ class _Grip:
         return angles
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        size = _GLOBALS + 1 + 4 * len(self.tips) + sum(n - 1 for n in self.frames)
+        size = _SHARED + 4 * len(self.tips) + sum(n - 1 for n in self.frames)
         lower, upper = np.full(size, -np.inf), np.full(size, np.inf)
         lower[0], upper[0] = np.radians(_PITCH_RANGE_DEG)
-        lower[_GLOBALS], upper[_GLOBALS] = -1.0 - _HEIGHT_SHARE, -1.0 + _HEIGHT_SHARE
+        lower[_SHARED - 1], upper[_SHARED - 1] = -1.0 - _HEIGHT_SHARE, -1.0 + _HEIGHT_SHARE
         return lower, upper
 
     def _start(self, pitch: float) -> np.ndarray | None:
@@ -143,8 +144,8 @@ class _Grip:
         return np.concatenate([[pitch, *axis, -1.0], *places, *angles])
 
     def _residuals(self, parameters: np.ndarray) -> np.ndarray:
-        pitch, axis_x, axis_y, middle_height = parameters[: _GLOBALS + 1]
-        places = parameters[_GLOBALS + 1 : _GLOBALS + 1 + 4 * len(self.tips)].reshape(-1, 2, 2)
+        pitch, axis_x, axis_y, middle_height = parameters[:_SHARED]
+        places = parameters[_SHARED : _SHARED + 4 * len(self.tips)].reshape(-1, 2, 2)
         out = []
         for tips, place, angle in zip(self.tips, places, self.angles(parameters), strict=True):
             cosine, sine = np.cos(angle), np.sin(angle)
@@ -157,15 +158,15 @@ class _Grip:
         return np.where(np.isfinite(residuals), residuals, 1e3 * self.scale)
 
     def _sparsity(self) -> sparse.csr_matrix:
-        """Which parameters each residual depends on: the globals, its twist's places, its frame's angle."""
+        """Which parameters each residual depends on: the shared ones, its twist's places, its angle."""
         rows, columns = [], []
         row = 0
-        angle_offset = _GLOBALS + 1 + 4 * len(self.tips)
+        angle_offset = _SHARED + 4 * len(self.tips)
         for k, n in enumerate(self.frames):
             for tip in (0, 1):
-                place = _GLOBALS + 1 + 4 * k + 2 * tip
+                place = _SHARED + 4 * k + 2 * tip
                 for frame in range(n):
-                    used = [*range(_GLOBALS + 1), place, place + 1]
+                    used = [*range(_SHARED), place, place + 1]
                     if frame:
                         used.append(angle_offset + frame - 1)
                     for _ in range(2):  # the pixel's u and v
