@@ -123,6 +123,22 @@ def test_a_grip_widening_while_carried_far_is_not_a_release():
     assert _opening(_trace(widening, [600.0] * n), 0.0, 1.0, 25.0) is not None  # at rest: let go
 
 
+def test_a_grip_that_widens_only_once_carried_off_is_not_let_go():
+    """The hand leaves with what it holds as its contraction ends; the span grows on the way (the
+    grip line turning to the camera). Travel is measured from where it held on, not from the end."""
+    import numpy as np
+
+    from chain_of_modality.reasoning.analysis_text import ForceFinding
+    from chain_of_modality.reasoning.builtin_hand import _read_event
+
+    times = np.arange(60) / 30.0
+    aperture = np.where(times < 0.5, 40.0, np.clip(30.0 + 90.0 * (times - 1.2), 30.0, 57.0))
+    leaving = 500.0 - 450.0 * np.clip(times - 1.0, 0.0, None)  # off at 450 px/s from 1 s
+    event = ForceFinding(0.5, 1.2, 0.3, "light", 0.25)
+    assert not _read_event(_trace(aperture, leaving), event).opens
+    assert _read_event(_trace(aperture, np.full(60, 500.0)), event).opens  # at rest: let go
+
+
 def test_an_open_hand_turn_winds_back_the_last_twist_or_is_dropped():
     from chain_of_modality.reasoning.analysis_text import HandFinding
     from chain_of_modality.reasoning.builtin_hand import _wind_back

@@ -541,7 +541,8 @@ def _read_event(trace: HandTrace, event: ForceFinding) -> _EventReading:
     if opens:  # the grip opens where the hand rests; one that widens as it is carried far is perspective
         wide = trace.window(event.end, event.end + end_after) & (trace.aperture > _OPEN_FACTOR * held)
         moment = float(trace.times[np.flatnonzero(wide)[0]])
-        opens = bool(np.hypot(*trace.displacement(event.end, moment)) < _TRAVEL_FRACTION * trace.width)
+        grip = _moment_of(trace, held, event.end - end_before, event.end)  # where it held on last
+        opens = bool(np.hypot(*trace.displacement(grip, moment)) < _TRAVEL_FRACTION * trace.width)
     # The grip closes from its widest before the narrowest moment, counted only where the hand
     # already is at the place it closes: a grip closes where the object is, one that narrows as it
     # is carried far is perspective. The widest may come after the onset: a hand that comes into
