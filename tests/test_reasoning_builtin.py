@@ -340,14 +340,42 @@ def test_repeated_grasps_after_letting_go_share_their_median_tier():
         for i, level in enumerate(levels)
     )
     hands, objects = [], []
-    for i in range(3):
+    for i in range(3):  # grasp, twist, let go, turn the wrist back: a cap unscrewed in three goes
         hands += [
             HandFinding("right", "grasp", 2.0 * i, 2.0 * i + 0.3, i),
+            HandFinding("right", "twist", 2.0 * i + 0.3, 2.0 * i + 1, i, "counterclockwise", 90.0),
             HandFinding("right", "release", 2.0 * i + 1, 2.0 * i + 1.3, i),
+            HandFinding("right", "twist", 2.0 * i + 1.3, 2.0 * i + 1.6, None, "clockwise", 90.0),
         ]
-        objects += [ObjectFinding(2 * i, "cap"), ObjectFinding(2 * i + 1, "cap")]
+        objects += [ObjectFinding(4 * i, "cap"), ObjectFinding(4 * i + 2, "cap")]
     plan = final_stage(Findings("emg", "right", force, tuple(hands), tuple(objects)))
     assert [step.force for step in plan.steps if step.skill == "Grasp"] == [50.0, 50.0, 50.0]
+
+
+def test_a_hand_that_grasps_again_what_it_let_go_regrasps_with_its_own_effort():
+    """Grasp a plug lightly, carry it, loosen, grip it firmly to push it in: no release in the plan
+    (the robot would drop the plug), and the firm grip is a new effort, not a repetition."""
+    from chain_of_modality.reasoning.analysis_text import Findings, ForceFinding, HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.builtin import final_stage
+
+    force = (ForceFinding(1.0, 3.0, 0.2, "light", 0.15), ForceFinding(4.0, 6.0, 1.0, "firm", 0.9))
+    hands = (
+        HandFinding("right", "grasp", 1.0, 1.3, 0),
+        HandFinding("right", "move", 1.3, 3.0, 0),
+        HandFinding("right", "release", 3.0, 3.3, 0),
+        HandFinding("right", "grasp", 4.0, 4.3, 1),
+        HandFinding("right", "push", 4.3, 6.0, 1),
+    )
+    objects = (
+        ObjectFinding(0, "plug"),
+        ObjectFinding(1, None, "box"),
+        ObjectFinding(2, "plug"),
+        ObjectFinding(3, "plug"),
+        ObjectFinding(4, None, "socket"),
+    )
+    plan = final_stage(Findings("emg", "right", force, hands, objects))
+    assert [step.skill for step in plan.steps] == ["Grasp", "Move_to", "Grasp", "Insert"]
+    assert [step.force for step in plan.steps if step.skill == "Grasp"] == [20.0, 85.0]
 
 
 def test_a_wandering_grip_that_ends_held_down_ends_with_a_press():

@@ -193,10 +193,12 @@ def final_stage(findings: Findings) -> TaskPlan:
     (:func:`_repeated_angles`); a run of wipe strokes shares the tier of its median level
     (:func:`_stroke_forces`). An unmeasured grasp that holds to the end while the other hand
     works is a brace (:data:`BRACING_FORCE`); any other unmeasured force is
-    :data:`UNMEASURED_FORCE`.
+    :data:`UNMEASURED_FORCE`. A release followed by the same hand grasping the same thing again is
+    a regrasp and left out (:func:`_regrasps`).
     """
     objects = {finding.action_index: finding for finding in findings.objects}
-    repeated = _repeated_forces(findings, objects) | _stroke_forces(findings, objects)
+    regrasps = _regrasps(findings, objects)
+    repeated = _repeated_forces(findings, objects, regrasps) | _stroke_forces(findings, objects)
     angles = _repeated_angles(findings.hands)
     steps = []
     held: dict[str, str | None] = {}
@@ -232,8 +234,47 @@ def final_stage(findings: Findings) -> TaskPlan:
                 )
             )
     return TaskPlan(
-        steps=tuple(_span(step, action) for step, action in zip(steps, findings.hands, strict=True))
+        steps=tuple(
+            _span(step, action)
+            for index, (step, action) in enumerate(zip(steps, findings.hands, strict=True))
+            if index not in regrasps
+        )
     )
+
+
+def _regrasps(findings: Findings, objects: dict[int, ObjectFinding]) -> set[int]:
+    """Releases of a hand that grasps the same thing again next, doing nothing between: regrasps.
+
+    Such a hand loosens, shifts and closes again (as a plug is taken afresh to be pushed in): it
+    never let go, and a release in the plan would have the robot drop the object.
+    """
+    found = set()
+    for index, action in enumerate(findings.hands):
+        if action.action != "release":
+            continue
+        following = next(
+            (i for i in range(index + 1, len(findings.hands)) if findings.hands[i].arm == action.arm), None
+        )
+        if following is None or findings.hands[following].action != "grasp":
+            continue
+        held = _held_before(findings, objects, index)
+        if held is not None and objects.get(following, ObjectFinding(following)).object == held:
+            found.add(index)
+    return found
+
+
+def _held_before(findings: Findings, objects: dict[int, ObjectFinding], release: int) -> str | None:
+    """What the hand of action ``release`` grasped last before it."""
+    arm = findings.hands[release].arm
+    grasp = next(
+        (
+            i
+            for i in range(release - 1, -1, -1)
+            if findings.hands[i].arm == arm and findings.hands[i].action == "grasp"
+        ),
+        None,
+    )
+    return None if grasp is None else objects.get(grasp, ObjectFinding(grasp)).object
 
 
 class BuiltinReasoner:
@@ -302,20 +343,23 @@ def _force_of(findings: Findings, index: int) -> float:
     return UNMEASURED_FORCE
 
 
-def _repeated_forces(findings: Findings, objects: dict[int, ObjectFinding]) -> dict[int, float]:
+def _repeated_forces(
+    findings: Findings, objects: dict[int, ObjectFinding], regrasps: set[int]
+) -> dict[int, float]:
     """Forces of a hand's repeated grasps of one object, each after letting it go: one tier, the median's.
 
     A hand that lets an object go and grips it again to do the same once more (re-gripping a cap
     to unscrew it further) repeats its effort; one contraction's EMG level is noisy within a
     tier's width, the median over the repetitions reads the tier steadily. A re-grip while still
-    holding is a new effort (tightening to push), not a repetition.
+    holding, or after a release that is a regrasp (``regrasps``), is a new effort (tightening to
+    push), not a repetition.
     """
     groups: dict[tuple[str, str], list[int]] = {}
     released: dict[str, str | None] = {}
     for index, action in enumerate(findings.hands):
         name = objects.get(index, ObjectFinding(index)).object
         if action.action == "release":
-            released[action.arm] = name
+            released[action.arm] = None if index in regrasps else name
         elif action.action == "grasp" and action.event_index is not None and name is not None:
             key = (action.arm, name)
             if key in groups and released.get(action.arm) != name:
