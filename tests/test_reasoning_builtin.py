@@ -498,3 +498,56 @@ def test_a_turn_read_past_a_forearms_range_is_taken_as_its_range():
 
     assert _twist("right", 0.0, 1.0, 207.0, 0, False).angle == 180.0  # foreshortened in the view
     assert _twist("right", 0.0, 1.0, -150.0, 0, False).angle == 150.0
+
+
+def _masked_demo(tmp_path, xs):
+    """A stand-in demo whose only object, the eraser, is a 6 px square at x = xs[frame] (64x48, 30 fps)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from chain_of_modality.demo.masks import ObjectMasks, write_masks
+
+    frames = []
+    for x in xs:
+        labels = np.zeros((48, 64), np.uint8)
+        labels[20:26, x : x + 6] = 1
+        frames.append(labels)
+    tmp_path.mkdir(parents=True)
+    write_masks(tmp_path / "masks", frames, {"eraser": 1}, 30.0)
+    return SimpleNamespace(masks=ObjectMasks.open(tmp_path / "masks"), fps=30.0)
+
+
+def test_a_press_that_takes_its_object_along_was_a_grasp(tmp_path):
+    from chain_of_modality.reasoning.analysis_text import HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.builtin import carries_seen
+
+    hands = [
+        HandFinding("right", "press", 0.2, 0.6, 0),
+        HandFinding("right", "grasp", 1.2, 1.5, 1),
+        HandFinding("right", "wipe", 1.5, 1.9, 1, "right"),
+    ]
+    objects = [ObjectFinding(0, "eraser"), ObjectFinding(1, "eraser"), ObjectFinding(2, "board")]
+    carried = _masked_demo(tmp_path / "a", [10] * 30 + [50] * 30)
+    mended, named = carries_seen(carried, hands, objects)
+    assert [h.action for h in mended] == ["grasp", "wipe"]
+    assert [(o.action_index, o.object) for o in named] == [(0, "eraser"), (1, "board")]
+    still = _masked_demo(tmp_path / "b", [10] * 60)
+    assert carries_seen(still, hands, objects) == (hands, objects)
+
+
+def test_a_grasp_whose_object_stays_put_while_the_hand_moves_was_a_press(tmp_path):
+    from chain_of_modality.reasoning.analysis_text import HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.builtin import carries_seen
+
+    hands = [
+        HandFinding("right", "grasp", 0.2, 0.5, 0),
+        HandFinding("right", "move", 0.5, 1.2, 0),
+        HandFinding("right", "release", 1.2, 1.5, 0),
+    ]
+    objects = [ObjectFinding(0, "eraser"), ObjectFinding(1, "eraser", "box"), ObjectFinding(2, "eraser")]
+    mended, named = carries_seen(_masked_demo(tmp_path / "a", [10] * 60), hands, objects)
+    assert [h.action for h in mended] == ["press"]
+    assert [(o.action_index, o.object) for o in named] == [(0, "eraser")]
+    carried = _masked_demo(tmp_path / "b", [10] * 20 + [50] * 40)
+    assert carries_seen(carried, hands, objects) == (hands, objects)

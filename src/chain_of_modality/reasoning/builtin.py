@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -59,6 +59,9 @@ _PERSON_LABELS = frozenset({"left_hand", "right_hand", "left_arm", "right_arm", 
 _SEARCH_FRACTION = 0.08  # objects within this share of the image width from the grip point count
 _SOUND_MIN_INTERVAL_S = 0.25  # [s] one strike: raise, swing and rebound take at least this long
 _HIDDEN_LOOK_S = (1.0, 1.5)  # [s] before / after an action, where an object the hand hides may show
+# An object whose mask's centre moves this share of the image width was carried; the hand that
+# presses or grips it hides part of it, which shifts the centre of what is seen far less.
+_CARRIED_FRACTION = 0.06
 _UNNAMED = "unnamed_object"  # a skill that needs an object name, when no image names it
 _TIER_FORCE = {"light": 20.0, "medium": 50.0, "firm": 85.0}
 
@@ -181,6 +184,58 @@ def image_stage(
             held.pop(action.arm, None)
         findings.append(found)
     return findings
+
+
+def carries_seen(
+    demo: MultimodalDemo, hands: Sequence[HandFinding], objects: Sequence[ObjectFinding]
+) -> tuple[list[HandFinding], list[ObjectFinding]]:
+    """The hand actions mended where the frames show what was carried and what stayed put.
+
+    A press moves nothing, a grasp and carry takes the object along, and the masks show which:
+    a hand that "presses" an object it then grasps again somewhere else held it all along (a
+    light grip on a wide tool barely closes the hand), so the press is that grasp and the later
+    grasp is gone; a hand that "grasps" an object and "moves" while the object stays where it
+    was pressed it (fingers that close as they push), so the grasp is a press and the move, and
+    the release of the object that was never held, are gone. An object unseen at either moment
+    leaves the reading as it is.
+    """
+    hands, objects = list(hands), list(objects)
+    dropped: set[int] = set()
+    for index, action in enumerate(hands):
+        name = objects[index].object
+        if index in dropped or name is None or action.action not in ("press", "grasp"):
+            continue
+        later = [j for j in range(index + 1, len(hands)) if hands[j].arm == action.arm and j not in dropped]
+        if not later:
+            continue
+        following = later[0]
+        after = hands[following]
+        regrasped = after.action == "grasp" and objects[following].object == name
+        if action.action == "press" and regrasped and _moved(demo, name, action.start, after.start) is True:
+            hands[index] = replace(action, action="grasp", end=min(action.end, action.start + 0.3))
+            dropped.add(following)
+        elif (
+            action.action == "grasp"
+            and after.action == "move"
+            and _moved(demo, name, action.end, after.end) is False
+        ):
+            hands[index] = replace(action, action="press")
+            dropped.add(following)
+            release = next((j for j in later[1:] if hands[j].action in ("grasp", "release")), None)
+            if release is not None and hands[release].action == "release":
+                dropped.add(release)
+    kept = [i for i in range(len(hands)) if i not in dropped]
+    renumbered = [replace(objects[i], action_index=k) for k, i in enumerate(kept)]
+    return [hands[i] for i in kept], renumbered
+
+
+def _moved(demo: MultimodalDemo, name: str, start: float, end: float) -> bool | None:
+    """Whether ``name``'s mask moved from ``start`` to ``end`` [s]; None when it is unseen at either."""
+    frames = [min(max(int(round(t * demo.fps)), 0), demo.masks.n_frames - 1) for t in (start, end)]
+    before, after = (_mask_point(demo, frame, name) for frame in frames)
+    if not (np.all(np.isfinite(before)) and np.all(np.isfinite(after))):
+        return None
+    return bool(np.hypot(*(after - before)) > _CARRIED_FRACTION * demo.masks.width)
 
 
 def final_stage(findings: Findings) -> TaskPlan:
@@ -313,6 +368,8 @@ class BuiltinReasoner:
             )
         with_pose = "hand" in modalities
         objects = image_stage(demo, hands, with_hand_pose=with_pose) if "image" in modalities else []
+        if objects:
+            hands, objects = carries_seen(demo, hands, objects)
         if "image" not in modalities:
             notes.append("No images analysed: objects stay unnamed.")
         armband = demo.manifest.armband if force_kind == "emg" else None
@@ -562,7 +619,11 @@ def _object_at_held(demo: MultimodalDemo, frame: int, held: str | None, reach: f
 
 def _hand_mask_point(demo: MultimodalDemo, frame: int, arm: str) -> np.ndarray:
     """(2,) centroid [px] of the hand's own mask in ``frame``: where the hand is without tracks."""
-    name = f"{arm}_hand"
+    return _mask_point(demo, frame, f"{arm}_hand")
+
+
+def _mask_point(demo: MultimodalDemo, frame: int, name: str) -> np.ndarray:
+    """(2,) centroid [px] of ``name``'s mask in ``frame``; NaN where it is not seen."""
     if demo.masks is None or name not in demo.masks.ids:
         return np.full(2, np.nan)
     rows, cols = np.nonzero(demo.masks.mask(frame, name))
