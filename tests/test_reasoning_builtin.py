@@ -241,6 +241,25 @@ def test_a_grasp_to_twist_again_implies_the_unseen_wind_back():
     assert len(_wind_back(cycle + other_way)) == 5  # turning back while holding needs no wind-back
 
 
+def test_a_ratcheting_hand_winds_back_after_its_last_twist_a_single_twist_may_stay_turned():
+    from chain_of_modality.reasoning.analysis_text import HandFinding
+    from chain_of_modality.reasoning.builtin_hand import _wind_back
+
+    def cycle(k):
+        start = 3.0 * k
+        return [
+            HandFinding("right", "grasp", start, start + 0.3, k),
+            HandFinding("right", "twist", start + 0.3, start + 1.0, k, "counterclockwise", 120.0),
+            HandFinding("right", "release", start + 1.0, start + 1.3, k),
+        ]
+
+    back = HandFinding("right", "twist", 1.3, 1.9, None, "counterclockwise", 100.0)  # seen, sense unclear
+    kept = _wind_back(cycle(0) + [back] + cycle(1))
+    assert [a.action for a in kept] == ["grasp", "twist", "release", "twist"] * 2
+    assert (kept[-1].direction, kept[-1].angle, kept[-1].start) == ("clockwise", 120.0, 4.3)
+    assert [a.action for a in _wind_back(cycle(0))] == ["grasp", "twist", "release"]  # may stay turned
+
+
 def _turning_grip(pitch_deg, turn_deg, lift=0.0, start_deg=120.0, frames=40):
     """(n, 2, 2) pixels of thumb and middle tips turning about a vertical axis below a pitched camera."""
     import numpy as np

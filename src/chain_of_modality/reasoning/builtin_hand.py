@@ -48,6 +48,7 @@ _CLOSED_FRACTION = 0.5  # without force, a hand is closed below this share of it
 _BRACE_CLOSED_FRACTION = 0.7  # a hold of a wide body (a bottle) closes the hand less; stillness confirms it
 _OPEN_PERCENTILE = 98.0  # the open hand's span: a high percentile of the aperture (a tracker glitch is rarer)
 _OPEN_FACTOR = 1.5  # a release: the aperture grows by at least this factor
+_WIND_BACK_S = 0.5  # [s] an unseen last wind-back's span, after the release
 _GRASP_LOOK_S = (0.8, 0.8)  # [s] before / after an event onset, where its grasp happens
 _RELEASE_LOOK_S = (0.5, 0.7)  # [s] before / after an event end, where its release happens
 _MIN_OPEN_S = 0.15  # [s] a grip that opens stays open at least this long
@@ -463,24 +464,29 @@ def _wind_back(actions: list[HandFinding]) -> list[HandFinding]:
     the grip at its clearest; the open hand's turn is foreshortened and its sense can read either
     way). An open-hand turn with no twist to undo is the hand repositioning, not a plan step.
     A hand that grasps again to twist the same way once more has wound back in between even when
-    its open turn was too foreshortened to see: the wrist cannot keep turning one way.
+    its open turn was too foreshortened to see: the wrist cannot keep turning one way. A hand that
+    ratchets (it wound back after an earlier twist) and lets go after its last twist winds back
+    after that one too, seen or not; a single twist let go may be left turned.
     """
     kept: list[HandFinding] = []
     to_undo: HandFinding | None = None
+    ratchets = False
     for i, action in enumerate(actions):
         if action.action == "twist" and action.event_index is not None:
             to_undo = action
         elif action.action == "twist":
             if to_undo is None:
                 continue
-            action, to_undo = _undone(to_undo, action.start, action.end), None
+            action, to_undo, ratchets = _undone(to_undo, action.start, action.end), None, True
         elif action.action == "grasp" and to_undo is not None:
             following = next((a for a in actions[i + 1 :] if a.action == "twist"), None)
             again = following is not None and following.event_index is not None
             if again and following.direction == to_undo.direction:
                 kept.append(_undone(to_undo, kept[-1].end, action.start))
-                to_undo = None
+                to_undo, ratchets = None, True
         kept.append(action)
+    if to_undo is not None and ratchets and kept[-1].action == "release":
+        kept.append(_undone(to_undo, kept[-1].end, kept[-1].end + _WIND_BACK_S))
     return kept
 
 
