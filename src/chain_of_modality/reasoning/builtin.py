@@ -145,7 +145,7 @@ def image_stage(
         key_time = (
             action.end if action.action in ("grasp", "move", "push") else (action.start + action.end) / 2
         )
-        frame = min(max(int(round(key_time * demo.fps)), 0), demo.masks.n_frames - 1)
+        frame = _frame_at(demo, key_time)
         point = traces[action.arm].point(key_time) if traces is not None else np.full(2, np.nan)
         search = 1.0
         if not np.all(np.isfinite(point)):  # a hand the tracker never saw: where its own mask is
@@ -231,11 +231,8 @@ def carries_seen(
 
 def _moved(demo: MultimodalDemo, name: str, start: float, end: float) -> bool | None:
     """Whether ``name``'s mask moved from ``start`` to ``end`` [s]; None when it is unseen at either."""
-    frames = [min(max(int(round(t * demo.fps)), 0), demo.masks.n_frames - 1) for t in (start, end)]
-    before, after = (_mask_point(demo, frame, name) for frame in frames)
-    if not (np.all(np.isfinite(before)) and np.all(np.isfinite(after))):
-        return None
-    return bool(np.hypot(*(after - before)) > _CARRIED_FRACTION * demo.masks.width)
+    shift = _shift(demo, _frame_at(demo, start), _frame_at(demo, end), name)
+    return None if math.isnan(shift) else bool(shift > _CARRIED_FRACTION * demo.masks.width)
 
 
 def final_stage(findings: Findings) -> TaskPlan:
@@ -533,24 +530,23 @@ def _carried_object(
     distances = _distances_near(demo, frame, point, 2.0 * reach)
     if not distances or demo.masks is None:
         return None
-    later = min(max(int(round(carry_end * demo.fps)), 0), demo.masks.n_frames - 1)
+    later = _frame_at(demo, carry_end)
     names = sorted(distances, key=distances.__getitem__)
-    moved = {name: _shift(demo.masks, frame, later, name) for name in names}
+    moved = {name: np.nan_to_num(_shift(demo, frame, later, name)) for name in names}  # unseen: 0
     best = max(names, key=moved.__getitem__)
     if moved[best] >= _SEARCH_FRACTION * demo.masks.width:
         return best
     return names[0] if distances[names[0]] <= reach * _SEARCH_FRACTION * demo.masks.width else None
 
 
-def _shift(masks: ObjectMasks, frame: int, later: int, name: str) -> float:
-    """How far [px] the centroid of ``name``'s mask moves from ``frame`` to ``later``; 0 unseen in either."""
-    centres = []
-    for k in (frame, later):
-        rows, cols = np.nonzero(masks.mask(k, name))
-        if not len(rows):
-            return 0.0
-        centres.append(np.array([cols.mean(), rows.mean()]))
-    return float(np.hypot(*(centres[1] - centres[0])))
+def _shift(demo: MultimodalDemo, frame: int, later: int, name: str) -> float:
+    """How far [px] the centroid of ``name``'s mask moves from ``frame`` to ``later``; NaN if unseen."""
+    return float(np.hypot(*(_mask_point(demo, later, name) - _mask_point(demo, frame, name))))
+
+
+def _frame_at(demo: MultimodalDemo, time: float) -> int:
+    """The mask frame at ``time`` [s] on the video clock, clamped to the recording."""
+    return min(max(int(round(time * demo.fps)), 0), demo.masks.n_frames - 1)
 
 
 def _other(arm: str) -> str:
