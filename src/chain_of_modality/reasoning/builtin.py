@@ -300,33 +300,21 @@ def _regrasps(findings: Findings, objects: dict[int, ObjectFinding]) -> set[int]
     Such a hand loosens, shifts and closes again (as a plug is taken afresh to be pushed in): it
     never let go, and a release in the plan would have the robot drop the object.
     """
+    hands = findings.hands
     found = set()
-    for index, action in enumerate(findings.hands):
-        if action.action != "release":
-            continue
-        following = next(
-            (i for i in range(index + 1, len(findings.hands)) if findings.hands[i].arm == action.arm), None
-        )
-        if following is None or findings.hands[following].action != "grasp":
-            continue
-        held = _held_before(findings, objects, index)
-        if held is not None and objects.get(following, ObjectFinding(following)).object == held:
-            found.add(index)
+    grasped: dict[str, str | None] = {}  # what each hand grasped last
+    for index, action in enumerate(hands):
+        if action.action == "grasp":
+            grasped[action.arm] = objects.get(index, ObjectFinding(index)).object
+        elif action.action == "release" and grasped.get(action.arm) is not None:
+            following = next((i for i in range(index + 1, len(hands)) if hands[i].arm == action.arm), None)
+            if (
+                following is not None
+                and hands[following].action == "grasp"
+                and objects.get(following, ObjectFinding(following)).object == grasped[action.arm]
+            ):
+                found.add(index)
     return found
-
-
-def _held_before(findings: Findings, objects: dict[int, ObjectFinding], release: int) -> str | None:
-    """What the hand of action ``release`` grasped last before it."""
-    arm = findings.hands[release].arm
-    grasp = next(
-        (
-            i
-            for i in range(release - 1, -1, -1)
-            if findings.hands[i].arm == arm and findings.hands[i].action == "grasp"
-        ),
-        None,
-    )
-    return None if grasp is None else objects.get(grasp, ObjectFinding(grasp)).object
 
 
 class BuiltinReasoner:
