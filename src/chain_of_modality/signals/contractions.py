@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from chain_of_modality.signals._span import Span
+from chain_of_modality.signals._span import Span, true_runs
 from chain_of_modality.signals.emg import held_level, plateau_level
 
 # The rest level is this low percentile of the force: it needs only a tenth of the recording at rest.
@@ -106,9 +106,7 @@ def _rest_floor(values: np.ndarray) -> tuple[float, float]:
 
 def _hysteresis_runs(values: np.ndarray, on_level: float, off_level: float) -> list[tuple[int, int]]:
     """[start, end) frame runs above ``off_level`` that reach ``on_level`` somewhere."""
-    above = np.concatenate([[False], values >= off_level, [False]])
-    edges = np.flatnonzero(np.diff(above.astype(np.int8)))
-    return [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True) if values[a:b].max() >= on_level]
+    return [(a, b) for a, b in true_runs(values >= off_level) if values[a:b].max() >= on_level]
 
 
 def _own_level_runs(

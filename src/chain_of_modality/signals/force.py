@@ -11,6 +11,7 @@ from chain_of_modality.errors import SignalError
 from chain_of_modality.signals import audio as _audio
 from chain_of_modality.signals import emg as _emg
 from chain_of_modality.signals._clock import frame_count, require_positive
+from chain_of_modality.signals._span import true_runs
 
 ForceKind = Literal["emg", "audio"]
 FORCE_KINDS: tuple[ForceKind, ...] = ("emg", "audio")
@@ -179,16 +180,8 @@ def emg_full_scale(samples: np.ndarray, rate: float, reference: np.ndarray | Non
             f"calibration EMG holds at most {strongest:.1f} noise floors, under the {_MIN_CALIBRATION:g} of "
             "any real maximal contraction: record a hard squeeze with rest before and after"
         )
-    start, end = _longest_run(held >= _SQUEEZE_SHARE * strongest)
+    start, end = max(true_runs(held >= _SQUEEZE_SHARE * strongest), key=lambda run: run[1] - run[0])
     return _emg.plateau_level(activation[start:end], rate, window_s=None)
-
-
-def _longest_run(mask: np.ndarray) -> tuple[int, int]:
-    """[start, end) of the longest run of True in a 1-D boolean array that holds at least one."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    starts, ends = edges[::2], edges[1::2]
-    longest = int(np.argmax(ends - starts))
-    return int(starts[longest]), int(ends[longest])
 
 
 def audio_force(

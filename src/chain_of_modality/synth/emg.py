@@ -38,6 +38,7 @@ import numpy as np
 from scipy import ndimage, signal
 
 from chain_of_modality.errors import SignalError
+from chain_of_modality.signals._span import true_runs
 
 MYO_RATE = 200.0
 """Sample rate [Hz] of the Myo armband's EMG stream, and of the effort profiles."""
@@ -501,13 +502,12 @@ def _contraction_segments(envelope: np.ndarray, rate: float) -> list[tuple[int, 
     """[start, end) sample spans where the (n,) envelope shows a contraction."""
     low, high = np.percentile(envelope, _SEGMENT_PERCENTILES)
     above = envelope > math.sqrt(max(low, 1e-12) * max(high, 1e-12))
-    edges = np.diff(np.concatenate([[0], above.astype(np.int8), [0]]))
     spans: list[list[int]] = []
-    for start, end in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+    for start, end in true_runs(above):
         if spans and start - spans[-1][1] < _SEGMENT_MERGE_GAP_S * rate:
-            spans[-1][1] = int(end)
+            spans[-1][1] = end
         else:
-            spans.append([int(start), int(end)])
+            spans.append([start, end])
     return [(start, end) for start, end in spans if end - start >= _SEGMENT_MIN_S * rate]
 
 
