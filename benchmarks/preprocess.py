@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from chain_of_modality.demo.emg import read_emg_csv
-from chain_of_modality.demo.video import VideoReader, write_video
 from chain_of_modality.hands.mediapipe_tracker import track_video
+from chain_of_modality.media.video import VideoReader, write_video
 from chain_of_modality.signals import audio_force, detect_force_events, emg_force
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"

@@ -43,9 +43,9 @@ from chain_of_modality.reasoning.example import (
     write_example,
 )
 from chain_of_modality.signals.events import detect_force_events
+from chain_of_modality.sim.performance import contractions
 from chain_of_modality.synth import GENERATOR_VERSION
 from chain_of_modality.synth.generate import SynthOptions, generate_demo
-from chain_of_modality.synth.performance import contractions
 
 OUT = Path(__file__).resolve().parent.parent / "src" / "chain_of_modality" / "reasoning" / "example"
 SIZE = (320, 240)  # [px]: small frames; the example shows the form, the objects stay recognisable

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from chain_of_modality.demo.audio import AudioRecording, write_wav
-from chain_of_modality.demo.video import write_video
+from chain_of_modality.media.audio import AudioRecording, write_wav
+from chain_of_modality.media.video import write_video
 
 DATA = Path(__file__).parent / "data"
 MYO_DIR = DATA / "myo-emg"

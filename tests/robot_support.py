@@ -11,8 +11,8 @@ import re
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.robot.robots import ROBOTS
 from chain_of_modality.robot.sim import Simulation
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import Variation
-from chain_of_modality.tasks.scene import table_spec
 from chain_of_modality.trials import make_trial
 
 _IMPORT = re.compile(r"^from skills import .*$", re.MULTILINE)

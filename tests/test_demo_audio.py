@@ -5,9 +5,9 @@ import wave
 import numpy as np
 import pytest
 
-from chain_of_modality.demo.audio import AudioRecording, read_audio, write_wav
-from chain_of_modality.demo.video import write_video
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.audio import AudioRecording, read_audio, write_wav
+from chain_of_modality.media.video import write_video
 from conftest import frame_image
 
 

@@ -9,11 +9,11 @@ import pytest
 
 import chain_of_modality.demo.folder as folder_module
 from chain_of_modality.demo import DemoParts, MultimodalDemo, load_demo, save_demo, validate_demo
-from chain_of_modality.demo.audio import AudioRecording
 from chain_of_modality.demo.emg import EmgRecording
 from chain_of_modality.demo.manifest import CameraIntrinsics
 from chain_of_modality.errors import DemoFormatError
 from chain_of_modality.hands.tracks import load_hands_json
+from chain_of_modality.media.audio import AudioRecording
 from chain_of_modality.plan.schema import TaskPlan, load_plan
 from conftest import CORRUPTIONS, frame_image, frame_number, myo_like_emg
 

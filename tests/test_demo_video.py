@@ -4,8 +4,8 @@ import av
 import numpy as np
 import pytest
 
-from chain_of_modality.demo.video import VideoReader, write_video
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.video import VideoReader, write_video
 from conftest import frame_image, frame_number
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from chain_of_modality.demo.video import write_video
+from chain_of_modality.media.video import write_video
 from chain_of_modality.report import write_bench_report, write_run_report
 from chain_of_modality.report.bench import NotABenchFolderError
 from chain_of_modality.report.run import NotARunFolderError

@@ -2,7 +2,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from chain_of_modality.robot.aloha import ALOHA_ARMS, Embodiment, aloha_spec
+from chain_of_modality.robot.aloha import ALOHA_ARMS, aloha_spec
+from chain_of_modality.robot.embodiment import Embodiment
 from robot_support import table_with
 
 

@@ -15,8 +15,8 @@ from chain_of_modality.robot.robots import get_robot
 from chain_of_modality.robot.sim import Simulation
 from chain_of_modality.robot.skills import gripper_force
 from chain_of_modality.robot.world import Robot
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import get_task
-from chain_of_modality.tasks.scene import table_spec
 from chain_of_modality.trials import build_robot
 
 # LBR iiwa 7 R800 data sheet: axis ranges [deg] and maximum torques [N m]

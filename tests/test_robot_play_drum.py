@@ -15,9 +15,9 @@ import pytest
 
 from chain_of_modality.robot.api import SkillAPI
 from chain_of_modality.robot.contact import strike_newtons
+from chain_of_modality.sim.scene import ROBOT_BASE_DISCS
 from chain_of_modality.tasks import get_task
 from chain_of_modality.tasks.play_drum import LOUD_DIP, DrumJudge
-from chain_of_modality.tasks.scene import ROBOT_BASE_DISCS
 from chain_of_modality.trials import build_robot, trial_variations
 from robot_support import run_here
 

@@ -16,8 +16,8 @@ import pytest
 
 from chain_of_modality.robot.api import SkillAPI
 from chain_of_modality.robot.wipe import WipeToolError, press_newtons
+from chain_of_modality.sim.scene import ROBOT_BASE_DISCS
 from chain_of_modality.tasks import get_task
-from chain_of_modality.tasks.scene import ROBOT_BASE_DISCS
 from chain_of_modality.tasks.wipe_board import DRY_INK_NEWTONS, ink_newtons, ink_segments, lane_count
 from chain_of_modality.trials import build_robot, trial_variations
 from robot_support import run_here

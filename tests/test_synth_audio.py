@@ -7,8 +7,8 @@ from scipy import signal
 from chain_of_modality.errors import SignalError
 from chain_of_modality.signals.events import detect_force_events
 from chain_of_modality.signals.force import audio_force
+from chain_of_modality.sim.performance import SoundEvent
 from chain_of_modality.synth.audio import AUDIO_RATE, MATERIALS, synthesize_audio
-from chain_of_modality.synth.performance import SoundEvent
 
 RATE = AUDIO_RATE
 FPS = 30.0
@@ -178,7 +178,7 @@ def test_room_noise_alone_gives_no_force_event():
 @pytest.mark.xfail(
     strict=True,
     reason="the audio detector finds hits only: a wipe gives one hit per stroke and a cap twist one "
-    "per thread crackle, where the plan (synth.performance.contractions) counts one audible event",
+    "per thread crackle, where the plan (sim.performance.contractions) counts one audible event",
 )
 @pytest.mark.parametrize(("material", "seed"), [("board", 0), ("plastic", 0)])
 def test_a_friction_stroke_is_one_force_event(material, seed):

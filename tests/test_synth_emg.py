@@ -11,6 +11,7 @@ from chain_of_modality.demo.emg import read_emg_csv
 from chain_of_modality.errors import SignalError
 from chain_of_modality.signals.events import detect_force_events
 from chain_of_modality.signals.force import emg_force
+from chain_of_modality.sim.performance import EFFORT_TIERS, REST_EFFORT
 from chain_of_modality.synth.emg import (
     EMG_MAX,
     EMG_MIN,
@@ -20,7 +21,6 @@ from chain_of_modality.synth.emg import (
     synthesize_emg,
     write_emg_csv,
 )
-from chain_of_modality.synth.performance import EFFORT_TIERS, REST_EFFORT
 
 FIST_SESSIONS = ("10000-1", "10000-2", "12345-1", "12345-2", "44444-1")
 FPS = 30.0

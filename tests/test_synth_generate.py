@@ -11,9 +11,9 @@ from chain_of_modality.demo.folder import load_demo, validate_demo
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import load_plan
 from chain_of_modality.signals import audio_force, detect_force_events, emg_force
+from chain_of_modality.sim.performance import force_event_count, time_scaled
 from chain_of_modality.synth.emg import MYO_RATE
 from chain_of_modality.synth.generate import _STREAMS, SynthOptions, generate_demo, sense
-from chain_of_modality.synth.performance import force_event_count, time_scaled
 from chain_of_modality.tasks import TASKS, get_task
 
 SMALL = (160, 120)

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from chain_of_modality.sim.demonstrator import HandKinematics
+from chain_of_modality.sim.kinematics import euler_matrix, minimum_jerk
 from chain_of_modality.synth.animate import Animation
-from chain_of_modality.synth.demonstrator import HandKinematics
-from chain_of_modality.synth.kinematics import euler_matrix, minimum_jerk
 from chain_of_modality.synth.look import sample_look
 from chain_of_modality.synth.render import demo_scene
 from chain_of_modality.tasks import get_task

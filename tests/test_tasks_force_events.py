@@ -9,7 +9,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: render on the CPU, headless
 
 from chain_of_modality.plan import TaskPlan
-from chain_of_modality.synth.performance import armband_arm, contractions, force_event_count
+from chain_of_modality.sim.performance import armband_arm, contractions, force_event_count
 
 
 def _plan(text: str) -> TaskPlan:

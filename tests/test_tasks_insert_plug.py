@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: render o
 import numpy as np
 
 from chain_of_modality.signals.events import tier_of
-from chain_of_modality.synth.performance import contractions
+from chain_of_modality.sim.performance import contractions
 from chain_of_modality.tasks import get_task
 
 TASK = get_task("insert_plug")

@@ -14,9 +14,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import VariationError, get_task
 from chain_of_modality.tasks.open_bottle import BOTTLE_TYPES, SEEN_BOTTLE, THREAD_PITCH, thread_torque
-from chain_of_modality.tasks.scene import table_spec
 
 TASK = get_task("open_bottle")
 

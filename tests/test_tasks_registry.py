@@ -18,9 +18,9 @@ from chain_of_modality.errors import UnknownTaskError
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.signals.events import detect_force_events, tier_of
 from chain_of_modality.signals.force import ForceSignal
-from chain_of_modality.synth.performance import FORCE_RATE, contractions, force_event_count
+from chain_of_modality.sim.performance import FORCE_RATE, contractions, force_event_count
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import TASKS, VariationError, get_task, task_names
-from chain_of_modality.tasks.scene import table_spec
 
 NAMES = sorted(TASKS)
 SEEDS = (0, 1, 2)

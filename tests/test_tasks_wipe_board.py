@@ -11,8 +11,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: render o
 import numpy as np
 import pytest
 
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import VariationError, get_task
-from chain_of_modality.tasks.scene import table_spec
 from chain_of_modality.tasks.wipe_board import MARKERS, SHAPES, ink_segments
 
 TASK = get_task("wipe_board")

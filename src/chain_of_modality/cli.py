@@ -824,7 +824,7 @@ def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, r
 
         emg = read_emg_csv(path, channels=channels, rate=rate)
         return emg_force(emg.samples, emg.rate, fps)
-    from chain_of_modality.demo.audio import read_audio
+    from chain_of_modality.media.audio import read_audio
     from chain_of_modality.signals.force import audio_force
 
     audio = read_audio(path)

@@ -28,5 +28,9 @@ class UnknownTaskError(ChainOfModalityError):
     """A task name is not registered; the message suggests the closest registered name."""
 
 
+class VariationError(ChainOfModalityError):
+    """A variation override is out of range or a scene cannot be laid out; the message says which."""
+
+
 class DependencyNotInstalled(ChainOfModalityError):
     """An optional dependency is missing; the message names the extra to install."""

@@ -23,8 +23,8 @@ from chain_of_modality.robot.robots import get_robot
 from chain_of_modality.robot.sim import Simulation
 from chain_of_modality.robot.video import TrialVideo
 from chain_of_modality.robot.world import Robot
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.tasks import Task, Variation, get_task
-from chain_of_modality.tasks.scene import table_spec
 
 _ZNEAR = 0.005  # near clipping plane, a share of the scene's extent (~7 m): 3 cm, so cameras see the table
 

@@ -35,8 +35,8 @@ from typing import Literal
 
 import numpy as np
 
-from chain_of_modality.demo._files import file_label, require_file
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.files import file_label, require_file
 
 DEFAULT_RATE = 200.0
 """Sample rate [Hz] assumed when a file has no time column and none is given (Myo armband)."""

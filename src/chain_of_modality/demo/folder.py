@@ -30,8 +30,6 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from chain_of_modality.demo._files import file_label
-from chain_of_modality.demo.audio import AudioRecording, read_audio, write_wav
 from chain_of_modality.demo.emg import EmgRecording, read_emg_csv, write_emg_csv
 from chain_of_modality.demo.manifest import (
     AUDIO_FILE,
@@ -52,9 +50,11 @@ from chain_of_modality.demo.manifest import (
     load_manifest,
 )
 from chain_of_modality.demo.masks import ObjectMasks, write_masks
-from chain_of_modality.demo.video import VideoReader, write_video
 from chain_of_modality.errors import ChainOfModalityError, DemoFormatError
 from chain_of_modality.hands.tracks import HandTracks, load_hands_json, save_hands_json
+from chain_of_modality.media.audio import AudioRecording, read_audio, write_wav
+from chain_of_modality.media.files import file_label
+from chain_of_modality.media.video import VideoReader, write_video
 
 if TYPE_CHECKING:
     from chain_of_modality.plan.schema import TaskPlan

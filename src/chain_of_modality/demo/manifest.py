@@ -36,8 +36,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from chain_of_modality.demo._files import file_label, require_file
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.files import file_label, require_file
 
 FORMAT_NAME = "chain-of-modality-demo"
 FORMAT_VERSION = 1

@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from chain_of_modality.demo._files import file_label, require_file
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.files import file_label, require_file
 
 MASKS_FORMAT = "chain-of-modality-masks"
 MASKS_VERSION = 1

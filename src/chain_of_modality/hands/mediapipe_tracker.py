@@ -153,7 +153,7 @@ def track_path(
 
     Images (by suffix: jpg, png, bmp, webp, tif) are read with OpenCV and go through
     :func:`track_image`; anything else is decoded by the demo's
-    :class:`~chain_of_modality.demo.video.VideoReader` (PyAV; first video stream, its mean
+    :class:`~chain_of_modality.media.video.VideoReader` (PyAV; first video stream, its mean
     frame rate as the clock, every frame checked to be there) and goes through :func:`track_video`.
 
     Args:
@@ -179,7 +179,7 @@ def track_path(
         raise DemoFormatError(f"{path}: no such file")
     if is_image_path(path):
         return track_image(_read_image(path), mirrored=mirrored)
-    from chain_of_modality.demo.video import VideoReader  # here: demo/ may import hands/
+    from chain_of_modality.media.video import VideoReader  # here: demo/ may import hands/
 
     with VideoReader(path) as video:
         return track_video(

@@ -56,7 +56,7 @@ def track_any(
         return track_path(path, mirrored=mirrored, stride=stride, max_gap_s=max_gap_s), target
     from rich.progress import Progress
 
-    from chain_of_modality.demo.video import VideoReader
+    from chain_of_modality.media.video import VideoReader
 
     with VideoReader(path) as video:
         total = video.n_frames

@@ -47,7 +47,7 @@ from chain_of_modality.signals.events import ForceEvent
 from chain_of_modality.signals.force import ForceSignal
 
 if TYPE_CHECKING:
-    from chain_of_modality.demo.video import VideoReader
+    from chain_of_modality.media.video import VideoReader
 
 FRAME_MAX_SIZE = (512, 384)
 """Largest (width, height) [px] of a prompt frame; see the module docstring for why."""

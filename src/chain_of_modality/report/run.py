@@ -125,7 +125,7 @@ def _frames(film: Path) -> list[str]:
     import numpy as np
     from PIL import Image
 
-    from chain_of_modality.demo.video import VideoReader
+    from chain_of_modality.media.video import VideoReader
 
     with VideoReader(film) as reader:
         indices = np.linspace(0, reader.n_frames - 1, _ROBOT_FRAMES).round().astype(int)

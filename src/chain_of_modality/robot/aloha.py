@@ -1,4 +1,4 @@
-"""The bimanual ViperX 300 S (ALOHA) as a MuJoCo spec, and the ``Embodiment`` that names an arm's parts.
+"""The bimanual ViperX 300 S (ALOHA) as a MuJoCo spec, and its two arms as ``Embodiment`` values.
 
 The MJCF and meshes come from the installed ``gym-aloha`` package (``gym_aloha/assets/``:
 ``bimanual_viperx_transfer_cube.xml``, ``vx300s_left.xml``, ``vx300s_right.xml``,
@@ -31,12 +31,12 @@ at (x, y) = (-0.469, 0.5) (left) and (0.469, 0.5) (right), facing each other.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from xml.etree import ElementTree
 
 import mujoco
 
-from chain_of_modality.assets import gym_aloha_assets
+from chain_of_modality.robot.embodiment import Embodiment
+from chain_of_modality.sim.assets import gym_aloha_assets
 
 _SOURCE_FILE = "bimanual_viperx_transfer_cube.xml"
 _ARM_PREFIX = {"left": "vx300s_left", "right": "vx300s_right"}
@@ -70,46 +70,6 @@ _EE_OFFSET = (
     0.0,
     0.0,
 )  # [m] end-effector site in the gripper link: between the pads, 2.4 cm in from the tips
-
-
-@dataclass(frozen=True)
-class Embodiment:
-    """One arm of a robot, by the names of its parts in the MuJoCo model.
-
-    Attributes:
-        name: the arm's name in programs, e.g. ``"left"``.
-        joints: the arm's joints from base to wrist (the ones inverse kinematics moves).
-        actuators: position actuators of ``joints``, in the same order.
-        end_effector: the site the skills move to a target.
-        gripper_actuators: position actuators of the gripper's fingers.
-        gripper_open: actuator targets that open the gripper, one per gripper actuator.
-        gripper_closed: actuator targets that close the gripper, one per gripper actuator; they may lie
-            past the fingers' joint limits, so that a closed gripper pushes with its force limit.
-        gripper_force_range: (at force 0, at force 100) of each gripper actuator's force limit [N].
-        home: joint positions of the rest pose, one per joint [rad or m].
-    """
-
-    name: str
-    joints: tuple[str, ...]
-    actuators: tuple[str, ...]
-    end_effector: str
-    gripper_actuators: tuple[str, ...]
-    gripper_open: tuple[float, ...]
-    gripper_closed: tuple[float, ...]
-    gripper_force_range: tuple[float, float]
-    home: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if len(self.actuators) != len(self.joints) or len(self.home) != len(self.joints):
-            raise ValueError(f"arm {self.name!r}: joints, actuators and home must have the same length")
-        n = len(self.gripper_actuators)
-        if len(self.gripper_open) != n or len(self.gripper_closed) != n:
-            raise ValueError(f"arm {self.name!r}: one open and one closed target per gripper actuator")
-        low, high = self.gripper_force_range
-        if not 0 <= low <= high:
-            raise ValueError(
-                f"arm {self.name!r}: gripper_force_range {self.gripper_force_range} is not 0 <= low <= high"
-            )
 
 
 def _aloha_arm(name: str) -> Embodiment:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError, UnreachableTargetError
 from chain_of_modality.robot.motion import forward, move_joints, move_linear, move_to_pose, top_down
 from chain_of_modality.robot.perception import Location

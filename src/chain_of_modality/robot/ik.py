@@ -14,7 +14,7 @@ import mink
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import UnreachableTargetError
 
 REACH_TOLERANCE = 0.01

@@ -20,7 +20,7 @@ import math
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 from chain_of_modality.robot.motion import ee_orientation, ee_pos, move_linear, move_to_pose
 from chain_of_modality.robot.perception import Location

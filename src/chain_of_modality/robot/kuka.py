@@ -38,13 +38,13 @@ from pathlib import Path
 
 import mujoco
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 
 _ARM_PREFIX = {"left": "iiwa_left", "right": "iiwa_right"}
 _BASE_XY = {"left": (-0.7, 0.5), "right": (0.7, 0.5)}  # [m], just beyond the table's edges (x = +-0.61)
 _BASE_YAW = {"left": 0.0, "right": math.pi}  # [rad] the URDF's +x (A1 = 0) faces the table's centre
-_FLOOR_Z = -0.75  # [m] the scene's floor (tasks/scene.py), where the pedestals stand
+_FLOOR_Z = -0.75  # [m] the scene's floor (sim/scene.py), where the pedestals stand
 _PEDESTAL_HALF_WIDTH = 0.1  # [m]
 _AXES = ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
 # KUKA's LBR iiwa 7 R800 data sheet (specifications of the LBR iiwa 7 R800 and 14 R820): axis ranges

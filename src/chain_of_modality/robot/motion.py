@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.ik import plan_motion, solve_ik
 from chain_of_modality.robot.world import Robot
 

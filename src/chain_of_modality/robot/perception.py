@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from chain_of_modality.gl import offscreen_renderer
 from chain_of_modality.robot.errors import ObjectNotVisibleError
+from chain_of_modality.sim.gl import offscreen_renderer
 
 Box = tuple[int, int, int, int]
 """(column_min, row_min, column_max, row_max) of a box on the image [px], inclusive."""

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from chain_of_modality.robot.aloha import ALOHA_ARMS, Embodiment, aloha_spec
+from chain_of_modality.robot.aloha import ALOHA_ARMS, aloha_spec
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 from chain_of_modality.robot.kuka import KUKA_ARMS, kuka_assets, kuka_spec
 

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import SimulationDivergedError
 
 CONTROL_DT = 0.02

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import UnreachableTargetError
 from chain_of_modality.robot.ik import solve_ik
 from chain_of_modality.robot.motion import (

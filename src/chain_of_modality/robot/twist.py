@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 from chain_of_modality.robot.motion import move_joints
 from chain_of_modality.robot.world import Robot

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from chain_of_modality.gl import offscreen_renderer
 from chain_of_modality.robot.sim import Simulation
+from chain_of_modality.sim.gl import offscreen_renderer
 
 CAMERA = "angle"
 """gym-aloha's camera that looks at the table from the front, above the person's place."""
@@ -42,7 +42,7 @@ class TrialVideo:
 
     def save(self, path: str | Path) -> int:
         """Write the frames as H.264 video; returns the number of frames (0 writes nothing)."""
-        from chain_of_modality.demo.video import write_video
+        from chain_of_modality.media.video import write_video
 
         self.close()
         return write_video(path, self.frames, self.fps) if self.frames else 0

@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 from chain_of_modality.robot.ik import solve_ik
 from chain_of_modality.robot.motion import ee_orientation, ee_pos, move_linear, move_to_pose

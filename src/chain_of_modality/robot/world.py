@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from chain_of_modality.plan.aliases import AliasTable, normalise_name
-from chain_of_modality.robot.aloha import Embodiment
+from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import UnknownArmError, UnknownObjectError
 from chain_of_modality.robot.perception import BoxSource, Location, Perception
 from chain_of_modality.robot.sim import Simulation

@@ -1,9 +1,9 @@
 """Synthetic multimodal human demonstrations rendered from the task modules.
 
-- :mod:`~chain_of_modality.synth.performance`: the contract: a scripted :class:`Performance`
+- :mod:`~chain_of_modality.sim.performance`: the contract: a scripted :class:`Performance`
   (plan with spans, muscle effort, sounds, keyframes) and the force-event rules.
-- :mod:`~chain_of_modality.synth.choreography`: the building blocks the task scripts use.
-- :mod:`~chain_of_modality.synth.demonstrator`, :mod:`~chain_of_modality.synth.look`,
+- :mod:`~chain_of_modality.sim.choreography`: the building blocks the task scripts use.
+- :mod:`~chain_of_modality.sim.demonstrator`, :mod:`~chain_of_modality.synth.look`,
   :mod:`~chain_of_modality.synth.camera`: the person, their appearance, the camera.
 - :mod:`~chain_of_modality.synth.animate`, :mod:`~chain_of_modality.synth.shadows`,
   :mod:`~chain_of_modality.synth.render`: kinematic animation and rendering of frames and labels.

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from chain_of_modality.plan.skills import ARMS
-from chain_of_modality.synth.demonstrator import (
+from chain_of_modality.sim.demonstrator import (
     Demonstrator,
     HandKinematics,
     elbow_position,
@@ -31,8 +31,8 @@ from chain_of_modality.synth.demonstrator import (
     segment_pose,
     shoulder,
 )
-from chain_of_modality.synth.kinematics import euler_matrix, minimum_jerk
-from chain_of_modality.synth.performance import Attachment, HandKeyframes, JointKeyframes, Performance
+from chain_of_modality.sim.kinematics import euler_matrix, minimum_jerk
+from chain_of_modality.sim.performance import Attachment, HandKeyframes, JointKeyframes, Performance
 
 _ANCHORS = ("grip", "middle_tip", "palm")
 _TREMOR = ((8.0, 12.0), 0.0004)  # physiological tremor: frequency range [Hz], amplitude [m]

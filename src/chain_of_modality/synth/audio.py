@@ -32,7 +32,7 @@ from chain_of_modality.errors import SignalError
 from chain_of_modality.synth.emg import noise_scale
 
 if TYPE_CHECKING:
-    from chain_of_modality.synth.performance import SoundEvent
+    from chain_of_modality.sim.performance import SoundEvent
 
 AUDIO_RATE = 16000
 """Default sample rate [Hz] of synthetic sound."""

@@ -16,18 +16,18 @@ from typing import Any, Literal
 
 import numpy as np
 
-from chain_of_modality.demo.audio import AudioRecording
 from chain_of_modality.demo.emg import EmgRecording
 from chain_of_modality.demo.folder import DemoParts, save_demo
 from chain_of_modality.demo.manifest import CameraIntrinsics
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.media.audio import AudioRecording
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.signals.force import emg_full_scale
+from chain_of_modality.sim.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
 from chain_of_modality.synth import GENERATOR_VERSION
 from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
 from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
 from chain_of_modality.synth.look import sample_look
-from chain_of_modality.synth.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
 from chain_of_modality.synth.render import render_performance
 from chain_of_modality.tasks import get_task
 

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from chain_of_modality.sim.demonstrator import SKIN_TONES, Demonstrator, sample_demonstrator
 from chain_of_modality.synth.camera import CameraPose, Viewpoint, nominal_camera, sample_camera
-from chain_of_modality.synth.demonstrator import SKIN_TONES, Demonstrator, sample_demonstrator
 from chain_of_modality.tasks.base import decode_json
 
 

@@ -18,18 +18,18 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from chain_of_modality.gl import offscreen_renderer
 from chain_of_modality.hands.tracks import HandTracks
 from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.sim.demonstrator import add_demonstrator
+from chain_of_modality.sim.gl import offscreen_renderer
+from chain_of_modality.sim.performance import Performance
+from chain_of_modality.sim.scene import table_spec
 from chain_of_modality.synth.animate import Animation
 from chain_of_modality.synth.camera import CAMERA_NAME, Intrinsics, add_camera, camera_intrinsics, project
-from chain_of_modality.synth.demonstrator import add_demonstrator
 from chain_of_modality.synth.look import Look, default_look
-from chain_of_modality.synth.performance import Performance
 from chain_of_modality.synth.shadows import SHADOW_GROUP, BlobShadows, add_blob_shadows
 from chain_of_modality.synth.tracks import simulate_tracker
 from chain_of_modality.tasks.base import VariationError
-from chain_of_modality.tasks.scene import table_spec
 
 if TYPE_CHECKING:
     from chain_of_modality.tasks.base import Task, Variation

@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.sim.scene import TABLE_TOP_Z
 from chain_of_modality.synth.animate import Animation, mujoco_quat
-from chain_of_modality.tasks.scene import TABLE_TOP_Z
 
 SHADOW_GROUP = 3
 """Geom group of the blob shadows."""

@@ -18,20 +18,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chain_of_modality.errors import ChainOfModalityError, UnknownTaskError
+from chain_of_modality.errors import UnknownTaskError, VariationError
 from chain_of_modality.plan import TaskPlan
 
 if TYPE_CHECKING:
     import mujoco
 
     from chain_of_modality.robot.sim import Simulation
-    from chain_of_modality.synth.performance import Performance
+    from chain_of_modality.sim.performance import Performance
 
 ForceModality = typing.Literal["emg", "audio"]
-
-
-class VariationError(ChainOfModalityError):
-    """A variation override is unknown or out of range; the message names the valid values."""
 
 
 @dataclass(frozen=True, kw_only=True)

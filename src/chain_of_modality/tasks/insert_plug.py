@@ -59,11 +59,12 @@ import numpy as np
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.robot.insert import INSERT_NEWTONS_PER_UNIT
-from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
-from chain_of_modality.synth.demonstrator import mirror
-from chain_of_modality.synth.kinematics import axis_angle, euler_matrix
-from chain_of_modality.synth.performance import Performance
-from chain_of_modality.tasks import scene
+from chain_of_modality.sim import scene
+from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
+from chain_of_modality.sim.demonstrator import mirror
+from chain_of_modality.sim.kinematics import axis_angle, euler_matrix
+from chain_of_modality.sim.performance import Performance
+from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
@@ -73,7 +74,6 @@ from chain_of_modality.tasks.base import (
     VariationError,
     task_name,
 )
-from chain_of_modality.tasks.scene import Distractor
 
 PLUG_HALF = (0.012, 0.045, 0.025)
 """Half extents of the plug's body [m] (x across, y along: the prongs leave its +y face, z up)."""

@@ -57,10 +57,11 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
-from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
-from chain_of_modality.synth.demonstrator import mirror
-from chain_of_modality.synth.performance import Performance
-from chain_of_modality.tasks import scene
+from chain_of_modality.sim import scene
+from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
+from chain_of_modality.sim.demonstrator import mirror
+from chain_of_modality.sim.performance import Performance
+from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
@@ -71,7 +72,6 @@ from chain_of_modality.tasks.base import (
     choose_int,
     task_name,
 )
-from chain_of_modality.tasks.scene import Distractor
 
 THREAD_PITCH = 0.004
 """Rise of the cap per turn of the thread [m]."""

@@ -37,10 +37,11 @@ import numpy as np
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.metrics import force_tier
 from chain_of_modality.robot.contact import PRESS_NEWTONS
-from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
-from chain_of_modality.synth.demonstrator import mirror
-from chain_of_modality.synth.performance import EFFORT_TIERS, Performance
-from chain_of_modality.tasks import scene
+from chain_of_modality.sim import scene
+from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
+from chain_of_modality.sim.demonstrator import mirror
+from chain_of_modality.sim.performance import EFFORT_TIERS, Performance
+from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
@@ -52,7 +53,6 @@ from chain_of_modality.tasks.base import (
     choose_str,
     task_name,
 )
-from chain_of_modality.tasks.scene import Distractor
 
 CUBE_COLOURS = {
     "red": (0.85, 0.15, 0.12, 1.0),

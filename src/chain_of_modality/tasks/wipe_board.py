@@ -41,11 +41,12 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
-from chain_of_modality.synth.choreography import Pose, Script, force_in_tier
-from chain_of_modality.synth.demonstrator import mirror
-from chain_of_modality.synth.kinematics import minimum_jerk
-from chain_of_modality.synth.performance import Performance
-from chain_of_modality.tasks import scene
+from chain_of_modality.sim import scene
+from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
+from chain_of_modality.sim.demonstrator import mirror
+from chain_of_modality.sim.kinematics import minimum_jerk
+from chain_of_modality.sim.performance import Performance
+from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
@@ -56,7 +57,6 @@ from chain_of_modality.tasks.base import (
     choose_str,
     task_name,
 )
-from chain_of_modality.tasks.scene import Distractor
 
 if TYPE_CHECKING:
     from chain_of_modality.robot.sim import Simulation

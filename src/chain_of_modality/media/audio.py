@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from chain_of_modality.demo._files import file_label, require_file
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.files import file_label, require_file
 
 _FIX = "re-export the sound as audio.wav (e.g. `ffmpeg -i in -ac 1 audio.wav`)"
 _WAV_SAMPLE_WIDTH = 2  # bytes: 16-bit PCM, ample for loudness

@@ -4,7 +4,7 @@ A task's ``perform`` walks its ground-truth plan and, for each step, asks a :cla
 the motions a person makes (reach, close the hand, turn the wrist, strike...). The script keeps
 human timing (a per-person tempo, log-normal jitter on every duration, pauses), the muscle effort
 of each arm as contractions separated by rests, the sounds, the object keyframes and the time span
-of each plan step, and turns them into a :class:`~chain_of_modality.synth.performance.Performance`.
+of each plan step, and turns them into a :class:`~chain_of_modality.sim.performance.Performance`.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ import numpy as np
 
 from chain_of_modality.plan import TaskPlan
 from chain_of_modality.plan.skills import ARMS
-from chain_of_modality.synth.demonstrator import mirror
-from chain_of_modality.synth.performance import (
+from chain_of_modality.sim.demonstrator import mirror
+from chain_of_modality.sim.performance import (
     EFFORT_TIERS,
     FORCE_RATE,
     MIN_CONTRACTION_S,
@@ -36,7 +36,7 @@ from chain_of_modality.synth.performance import (
     SoundKind,
     armband_arm,
 )
-from chain_of_modality.tasks.scene import HAND_REST
+from chain_of_modality.sim.scene import HAND_REST
 
 _TEMPO_RANGE = (0.85, 1.2)  # a person's overall slowness factor
 _DURATION_JITTER = 0.12  # log-normal sigma of every scripted duration

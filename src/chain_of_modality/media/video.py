@@ -20,11 +20,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from chain_of_modality.demo._files import file_label, require_file
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.media.files import file_label, require_file
 
 if TYPE_CHECKING:
-    from chain_of_modality.demo.audio import AudioRecording
+    from chain_of_modality.media.audio import AudioRecording
 
 _FIX = "re-encode it (e.g. `ffmpeg -i in.mov -c:v libx264 video.mp4`) or re-record"
 _RGB = "rgb24"

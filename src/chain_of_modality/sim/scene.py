@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from chain_of_modality.assets import gym_aloha_assets
-from chain_of_modality.tasks.base import VariationError
+from chain_of_modality.errors import VariationError
+from chain_of_modality.sim.assets import gym_aloha_assets
 
 TABLE_TOP_Z = 0.0
 """Height of the table top [m]."""

@@ -1,0 +1,1 @@
+"""The simulated world: table scene, assets, offscreen rendering, the demonstrator's body and script."""
