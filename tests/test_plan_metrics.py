@@ -15,7 +15,6 @@ from chain_of_modality.plan.aliases import AliasTable
 from chain_of_modality.plan.metrics import (
     ANGLE_TOLERANCE_DEG,
     exact_accuracy,
-    force_tier,
     matching_blocks,
     score_files,
     score_plans,
@@ -24,6 +23,7 @@ from chain_of_modality.plan.metrics import (
     steps_match,
 )
 from chain_of_modality.signals import FIRM_FROM, LIGHT_BELOW
+from chain_of_modality.tiers import force_tier
 
 CAP_ALIASES = {"cap": ["bottle_cap", "bottle cap", "lid"], "bottle": ["water_bottle"]}
 

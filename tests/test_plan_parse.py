@@ -10,8 +10,9 @@ from hypothesis import strategies as st
 
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan import SKILLS, Step, TaskPlan
-from chain_of_modality.plan.parse import FORCE_WORD_VALUES, looks_like_refusal, parse_plan
+from chain_of_modality.plan.parse import looks_like_refusal, parse_plan
 from chain_of_modality.plan.skills import ARMS, MOTION_DIRECTIONS, TWIST_DIRECTIONS
+from chain_of_modality.tiers import TIER_FORCE
 
 NAMES = (
     "cap",
@@ -45,7 +46,7 @@ TURN_WORDS = {90.0: "quarter turn", 180.0: "half turn", 360.0: "a full turn", 72
 # --- random valid plans ------------------------------------------------------------------------------
 
 forces = st.one_of(
-    st.integers(0, 1000).map(lambda tenths: tenths / 10), st.sampled_from(list(FORCE_WORD_VALUES.values()))
+    st.integers(0, 1000).map(lambda tenths: tenths / 10), st.sampled_from(list(TIER_FORCE.values()))
 )
 angles = st.one_of(st.integers(0, 1080).map(float), st.sampled_from(list(TURN_WORDS)))
 VALUES = {
@@ -91,7 +92,7 @@ def spell_value(kind: str, value, data) -> str:
         )
         return f"{quote}{text}{quote}"
     if kind == "force":
-        tier = next((t for t, centre in FORCE_WORD_VALUES.items() if centre == value), None)
+        tier = next((t for t, centre in TIER_FORCE.items() if centre == value), None)
         options = [f"{value:g}", f"'{value:g}'"] + ([f"{value:g}%"] if value.is_integer() else [])
         if tier:
             options += [f"{quote}{word}{quote}" for word in FORCE_WORDS[tier]]

@@ -13,9 +13,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from chain_of_modality.plan.metrics import force_tier
 from chain_of_modality.robot.contact import PRESS_NEWTONS, press_newtons
 from chain_of_modality.tasks import get_task
+from chain_of_modality.tiers import force_tier
 from chain_of_modality.trials import trial_variations
 from robot_support import run_here
 

@@ -7,7 +7,7 @@ Step matching (DESIGN.md), field by field; a difference in any field makes the s
   (:class:`~chain_of_modality.plan.aliases.AliasTable`; ``bottle_cap`` = ``cap``); without aliases,
   normalised names must be equal (``Bottle cap`` = ``bottle_cap``).
 - ``force`` must fall in the same tier, light < 34 <= medium < 67 <= firm (the tiers of
-  :func:`chain_of_modality.signals.tier_of` on the 0-100 scale).
+  :func:`chain_of_modality.tiers.force_tier`).
 - ``angle`` values may differ by at most :data:`ANGLE_TOLERANCE_DEG` (45 degrees), without
   wrapping round: 360 degrees is a full turn, not no turn.
 - An optional object left out on one side agrees (``Release(arm='right')`` matches
@@ -43,8 +43,8 @@ from typing import Any, Literal, TypeVar
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan.aliases import AliasTable, alias_table
 from chain_of_modality.plan.schema import Step, TaskPlan, load_plan
-from chain_of_modality.plan.skills import FORCE_RANGE, SKILLS_BY_NAME
-from chain_of_modality.signals.events import tier_of
+from chain_of_modality.plan.skills import SKILLS_BY_NAME
+from chain_of_modality.tiers import force_tier
 
 ANGLE_TOLERANCE_DEG = 45.0
 """Largest difference [degrees] between two angles that still match."""
@@ -54,11 +54,6 @@ Aliases = Mapping[str, Sequence[str]] | AliasTable | None
 
 _NAME_FIELDS = ("object", "target")
 _T = TypeVar("_T")
-
-
-def force_tier(force: float) -> str:
-    """Tier of a 0-100 force: ``light`` < 34 <= ``medium`` < 67 <= ``firm``."""
-    return tier_of(force / FORCE_RANGE[1])
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ Values:
 
 - ``force``: a number 0-100, ``80%``, ``80/100``, a number as a string, or a word standing for
   its tier: light/soft/gentle/low -> 20, medium/moderate/normal -> 50, firm/hard/strong/high -> 85
-  (:data:`FORCE_WORD_VALUES`, one value well inside each tier of light < 34 <= medium < 67 <= firm).
+  (:data:`chain_of_modality.tiers.TIER_FORCE`, one value well inside each tier).
   A remark in parentheses is left out (``85 (firm)``), unless it names another tier (``60 (firm)``
   is an error).
 - Twist ``direction``: cw/clockwise, ccw/counterclockwise/counter-clockwise/anticlockwise/
@@ -68,11 +68,10 @@ from pydantic import ValidationError
 
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan.aliases import NAME_PATTERN, normalise_name
-from chain_of_modality.plan.metrics import force_tier
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.plan.skills import SKILLS_BY_NAME, Param, Skill
+from chain_of_modality.tiers import TIER_FORCE, force_tier
 
-FORCE_WORD_VALUES = {"light": 20.0, "medium": 50.0, "firm": 85.0}
 """The force [0-100] a force word stands for: one value inside each tier."""
 
 MAX_LOOP_REPEATS = 100
@@ -1070,13 +1069,13 @@ def _read_name(text: str) -> str | None:
 
 
 def _read_force(text: str) -> float | None:
-    """A 0-100 force from ``80``, ``80%`` or a force word (:data:`FORCE_WORD_VALUES`)."""
+    """A 0-100 force from ``80``, ``80%`` or a force word (:data:`chain_of_modality.tiers.TIER_FORCE`)."""
     lowered = text.lower()
     number = _PERCENT.fullmatch(lowered)
     if number:
         return float(number.group(1))
     tier = _force_word_tier(lowered)
-    return FORCE_WORD_VALUES[tier] if tier else None
+    return TIER_FORCE[tier] if tier else None
 
 
 def _force_word_tier(text: str) -> str | None:

@@ -44,7 +44,8 @@ from chain_of_modality.reasoning.builtin_hand import (
 )
 from chain_of_modality.reasoning.config import MODALITY_ORDER, AnalysisConfig
 from chain_of_modality.reasoning.errors import MissingModalityError
-from chain_of_modality.signals import detect_force_events, tier_of
+from chain_of_modality.signals import detect_force_events
+from chain_of_modality.tiers import TIER_FORCE, tier_of
 
 UNMEASURED_FORCE = 50.0
 """Force [0-100] of an action whose force no sensor measured: the middle of the scale, stated as such."""
@@ -63,7 +64,6 @@ _HIDDEN_LOOK_S = (1.0, 1.5)  # [s] before / after an action, where an object the
 # presses or grips it hides part of it, which shifts the centre of what is seen far less.
 _CARRIED_FRACTION = 0.06
 _UNNAMED = "unnamed_object"  # a skill that needs an object name, when no image names it
-_TIER_FORCE = {"light": 20.0, "medium": 50.0, "firm": 85.0}
 
 
 @dataclass(frozen=True)
@@ -377,11 +377,11 @@ def _force_kind(demo: MultimodalDemo) -> str:
 def _force_of(findings: Findings, index: int) -> float:
     action = findings.hands[index]
     if action.event_index is not None:
-        return _TIER_FORCE[findings.force[action.event_index].tier]
+        return TIER_FORCE[findings.force[action.event_index].tier]
     if action.action == "grasp" and _braces(findings, index):
         return BRACING_FORCE
     if action.action == "grasp" and findings.force_kind == "emg" and action.arm == findings.armband:
-        return _TIER_FORCE["light"]  # the armband measures this arm: a grip it missed is below its threshold
+        return TIER_FORCE["light"]  # the armband measures this arm: a grip it missed is below its threshold
     return UNMEASURED_FORCE
 
 
@@ -441,7 +441,7 @@ def _median_tiers(findings: Findings, groups: list[list[int]]) -> dict[int, floa
             continue
         events = [findings.force[findings.hands[i].event_index] for i in members]
         level = float(np.median([e.level for e in events]))
-        forces |= dict.fromkeys(members, _TIER_FORCE[tier_of(level)])
+        forces |= dict.fromkeys(members, TIER_FORCE[tier_of(level)])
     return forces
 
 

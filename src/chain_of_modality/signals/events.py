@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -12,13 +12,9 @@ from chain_of_modality.errors import SignalError
 from chain_of_modality.signals.contractions import detect_contractions
 from chain_of_modality.signals.force import DEFAULT_DB_RANGE, ForceSignal, OnsetEnvelope
 from chain_of_modality.signals.onsets import detect_hits
+from chain_of_modality.tiers import FIRM_FROM, LIGHT_BELOW, TIERS, Tier, tier_of
 
-Tier = Literal["light", "medium", "firm"]
-TIERS: tuple[Tier, ...] = ("light", "medium", "firm")
-# Tier boundaries on force in [0, 1]; the same as the plan metrics' light < 34 <= medium < 67 <= firm
-# on the 0-100 force scale of skills.
-LIGHT_BELOW = 0.34
-FIRM_FROM = 0.67
+__all__ = ["FIRM_FROM", "LIGHT_BELOW", "TIERS", "ForceEvent", "Tier", "detect_force_events", "tier_of"]
 
 
 @dataclass(frozen=True)
@@ -39,13 +35,6 @@ class ForceEvent:
     peak: float
     tier: Tier
     held: float | None = None
-
-
-def tier_of(peak: float) -> Tier:
-    """Force tier of a force in [0, 1]: light < ``LIGHT_BELOW`` <= medium < ``FIRM_FROM`` <= firm."""
-    if peak < LIGHT_BELOW:
-        return "light"
-    return "medium" if peak < FIRM_FROM else "firm"
 
 
 def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:

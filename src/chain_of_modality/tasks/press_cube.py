@@ -35,7 +35,6 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.metrics import force_tier
 from chain_of_modality.robot.contact import PRESS_NEWTONS
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
@@ -53,6 +52,7 @@ from chain_of_modality.tasks.base import (
     choose_str,
     task_name,
 )
+from chain_of_modality.tiers import force_tier
 
 CUBE_COLOURS = {
     "red": (0.85, 0.15, 0.12, 1.0),
