@@ -61,6 +61,9 @@ ROBOTS: dict[str, RobotModel] = {
 }
 """Every robot by name."""
 
+DEFAULT_ROBOT = "aloha"
+"""The robot programs run on unless told otherwise (``--robot``)."""
+
 
 def get_robot(name: str) -> RobotModel:
     """The robot called ``name``.
