@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from chain_of_modality.vlm import CallLog, ImagePart, Message, ModelError, Reply, RetryPolicy, TextPart, Usage
-from chain_of_modality.vlm.base import parse_retry_after
+from chain_of_modality.vlm.hosted import parse_retry_after
 from chain_of_modality.vlm.tokens import estimate_tokens, image_tokens
 
 

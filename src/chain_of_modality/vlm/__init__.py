@@ -8,11 +8,8 @@ when a reply cannot be parsed. Provider SDKs are imported only when their backen
 from chain_of_modality.vlm.base import (
     DEFAULT_MAX_RETRIES,
     DEFAULT_MAX_TOKENS,
-    DEFAULT_TIMEOUT_S,
     CallLog,
-    Reply,
     RetryPolicy,
-    Usage,
     UsageReport,
     VLMBackend,
 )
@@ -30,13 +27,16 @@ from chain_of_modality.vlm.errors import (
     ReplayError,
     UnknownBackendError,
 )
-from chain_of_modality.vlm.factory import KEY_VARIABLES, PROVIDERS, make_backend
+from chain_of_modality.vlm.factory import BUILTIN_REASONER, KEY_VARIABLES, PROVIDERS, make_backend
+from chain_of_modality.vlm.hosted import DEFAULT_TIMEOUT_S
 from chain_of_modality.vlm.messages import ImagePart, Message, Part, TextPart
 from chain_of_modality.vlm.reask import complete_parsed
 from chain_of_modality.vlm.replay import Recorder, ReplayBackend
+from chain_of_modality.vlm.reply import Reply, Usage
 from chain_of_modality.vlm.tokens import estimate_tokens
 
 __all__ = [
+    "BUILTIN_REASONER",
     "DEFAULT_MAX_RETRIES",
     "DEFAULT_MAX_TOKENS",
     "DEFAULT_TIMEOUT_S",

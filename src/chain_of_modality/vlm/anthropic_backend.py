@@ -19,20 +19,10 @@ from typing import Any
 
 import anthropic
 
-from chain_of_modality.vlm.base import (
-    FINISH_LENGTH,
-    FINISH_REFUSAL,
-    FINISH_STOP,
-    HostedBackend,
-    Reply,
-    RetryableFailure,
-    http_failure,
-    parse_retry_after,
-    redact,
-)
+from chain_of_modality.vlm.hosted import StainlessBackend
 from chain_of_modality.vlm.messages import ImagePart, Message, TextPart
+from chain_of_modality.vlm.reply import FINISH_LENGTH, FINISH_REFUSAL, FINISH_STOP, Reply
 
-OFFICIAL_BASE_URL = "https://api.anthropic.com"
 _FINISH_REASONS = {
     "end_turn": FINISH_STOP,
     "stop_sequence": FINISH_STOP,
@@ -42,42 +32,31 @@ _FINISH_REASONS = {
 }
 
 
-class AnthropicBackend(HostedBackend):
+class AnthropicBackend(StainlessBackend):
     """``anthropic:MODEL``: Anthropic's Claude models."""
 
     kind = "anthropic"
     key_env = "ANTHROPIC_API_KEY"
+    official_base_url = "https://api.anthropic.com"
+    sdk = anthropic
+    client_class = anthropic.Anthropic
 
-    official_base_url = OFFICIAL_BASE_URL
-
-    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> anthropic.Anthropic:
-        return anthropic.Anthropic(api_key=api_key, base_url=base_url, timeout=timeout_s, max_retries=0)
-
-    def _complete(
+    def _send(
         self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None
-    ) -> Reply:
+    ) -> Any:
         system = [message for message in messages if message.role == "system"]
         extra: dict[str, Any] = {"system": _system(system[0])} if system else {}
-        try:
-            response = self._client.messages.create(
-                model=self.model,
-                max_tokens=max_tokens,
-                messages=[_message(message) for message in messages if message.role != "system"],
-                **extra,
-            )
-        except anthropic.APITimeoutError:
-            raise RetryableFailure(f"time-out after {self._timeout_s:g} s") from None
-        except anthropic.APIConnectionError as error:
-            cause = redact(str(error.__cause__ or error), self._secret)
-            raise RetryableFailure(f"no connection to {self._client.base_url}: {cause}") from None
-        except anthropic.APIStatusError as error:
-            raise http_failure(
-                self,
-                error.status_code,
-                str(error.api_message or error.message),
-                retry_after_s=parse_retry_after(error.response.headers),
-                secret=self._secret,
-            ) from None
+        return self._client.messages.create(
+            model=self.model,
+            max_tokens=max_tokens,
+            messages=[_message(message) for message in messages if message.role != "system"],
+            **extra,
+        )
+
+    def _api_message(self, error: anthropic.APIStatusError) -> str:
+        return str(error.api_message or error.message)
+
+    def _read(self, response: Any) -> Reply:
         usage = response.usage
         tokens_in = (
             usage.input_tokens

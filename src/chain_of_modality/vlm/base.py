@@ -1,12 +1,12 @@
 """The model backend interface: a conversation in, a reply out, through one cache and bounded retries.
 
 A backend implements one method, :meth:`VLMBackend._complete`: send the conversation once and map
-the provider's reply (or failure) onto :class:`Reply` (or :class:`RetryableFailure` /
-:class:`~chain_of_modality.vlm.errors.ModelError`). Everything else is the same for every backend
-and lives here, in :meth:`VLMBackend.complete`: checking the conversation, the response cache,
-retries with exponential back-off (the SDKs' own retries are switched off so that every backend
-behaves alike and every attempt is counted), refusal, empty-reply and truncation errors, recording
-for replay, and token and latency accounting per stage.
+the provider's reply (or failure) onto a :class:`~chain_of_modality.vlm.reply.Reply` (or
+:class:`RetryableFailure` / :class:`~chain_of_modality.vlm.errors.ModelError`). Everything else is
+the same for every backend and lives here, in :meth:`VLMBackend.complete`: checking the
+conversation, the response cache, retries with exponential back-off (the SDKs' own retries are
+switched off so that every backend behaves alike and every attempt is counted), refusal,
+empty-reply and truncation errors, recording for replay, and token and latency accounting per stage.
 """
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ from chain_of_modality.vlm.errors import (
     ModelUnavailable,
 )
 from chain_of_modality.vlm.messages import Message, check_conversation, request_document
+from chain_of_modality.vlm.reply import FINISH_LENGTH, FINISH_REFUSAL, Reply, Usage
+from chain_of_modality.vlm.tokens import estimate_tokens
 
 if TYPE_CHECKING:
     from chain_of_modality.vlm.cache import ResponseCache
@@ -37,96 +39,8 @@ if TYPE_CHECKING:
 _LOG = logging.getLogger(__name__)
 
 DEFAULT_MAX_TOKENS = 4096
-DEFAULT_TIMEOUT_S = 120.0  # one attempt; a model reading a dozen images can take a minute
 DEFAULT_MAX_RETRIES = 4
 DEFAULT_STAGE = "default"
-# Normalised finish reasons; a backend maps its provider's own onto these (other reasons pass through).
-FINISH_STOP = "stop"
-FINISH_LENGTH = "length"
-FINISH_REFUSAL = "refusal"
-# HTTP statuses worth another attempt: time-out, conflict (a lock on the provider's side), rate limit,
-# and every server error (529: Anthropic "overloaded").
-_RETRYABLE_STATUSES = frozenset({408, 409, 429}) | frozenset(range(500, 600))
-_REDACTED = "[redacted]"
-
-
-@dataclass(frozen=True)
-class Reply:
-    """A model's answer to one conversation.
-
-    Attributes:
-        text: the answer (thinking or reasoning parts left out); for a refusal, the refusal message.
-        model: the model that answered, as the API names it (may be more specific than asked).
-        tokens_in: prompt tokens the API counted (0 if the API did not say).
-        tokens_out: output tokens the API counted, reasoning included (0 if the API did not say).
-        finish_reason: ``"stop"``, ``"length"``, ``"refusal"``, or the provider's own reason.
-        latency_s: wall time of the :meth:`VLMBackend.complete` call that gave it [s]: every attempt
-            and back-off wait, or only the look-up for a cache hit.
-        cached: True when the reply came from the response cache (it cost nothing this time).
-    """
-
-    text: str
-    model: str
-    tokens_in: int
-    tokens_out: int
-    finish_reason: str = FINISH_STOP
-    latency_s: float = 0.0
-    cached: bool = False
-
-
-@dataclass(frozen=True)
-class Usage:
-    """What model calls cost, summed.
-
-    Attributes:
-        calls: replies received from an API (a refused or truncated reply counts: it was paid for).
-        cache_hits: replies served by the response cache instead.
-        tokens_in: prompt tokens paid for (cache hits add none).
-        tokens_out: output tokens paid for.
-        latency_s: wall time spent in model calls [s].
-        retries: attempts repeated after a rate limit, server error, time-out or lost connection.
-    """
-
-    calls: int = 0
-    cache_hits: int = 0
-    tokens_in: int = 0
-    tokens_out: int = 0
-    latency_s: float = 0.0
-    retries: int = 0
-
-    def __add__(self, other: Usage) -> Usage:
-        return Usage(
-            calls=self.calls + other.calls,
-            cache_hits=self.cache_hits + other.cache_hits,
-            tokens_in=self.tokens_in + other.tokens_in,
-            tokens_out=self.tokens_out + other.tokens_out,
-            latency_s=self.latency_s + other.latency_s,
-            retries=self.retries + other.retries,
-        )
-
-    @classmethod
-    def of_reply(cls, reply: Reply, retries: int = 0) -> Usage:
-        """The usage one reply stands for: a paid call, or a free cache hit."""
-        if reply.cached:
-            return cls(cache_hits=1, latency_s=reply.latency_s)
-        return cls(
-            calls=1,
-            tokens_in=reply.tokens_in,
-            tokens_out=reply.tokens_out,
-            latency_s=reply.latency_s,
-            retries=retries,
-        )
-
-    def to_json(self) -> dict[str, Any]:
-        """Plain JSON types, for reports."""
-        return {
-            "calls": self.calls,
-            "cache_hits": self.cache_hits,
-            "tokens_in": self.tokens_in,
-            "tokens_out": self.tokens_out,
-            "latency_s": round(self.latency_s, 6),
-            "retries": self.retries,
-        }
 
 
 @dataclass(frozen=True)
@@ -150,7 +64,7 @@ class UsageReport:
 
 
 class CallLog:
-    """Accumulates :class:`Usage` per stage label (``"force"``, ``"hand"``, ``"final"``); thread-safe."""
+    """Sums the usage of model calls per stage label (``"force"``, ``"hand"``, ``"final"``); thread-safe."""
 
     def __init__(self) -> None:
         self._stages: dict[str, Usage] = {}
@@ -405,8 +319,6 @@ class VLMBackend(ABC):
 
     def estimate_tokens(self, messages: Sequence[Message]) -> int:
         """Prompt tokens ``messages`` will cost on this provider, estimated before sending."""
-        from chain_of_modality.vlm.tokens import estimate_tokens
-
         return estimate_tokens(messages, provider=self.kind)
 
     @abstractmethod
@@ -419,87 +331,3 @@ class VLMBackend(ABC):
             RetryableFailure: a rate limit, a server error, a time-out or a lost connection.
             ModelRequestError: the API rejected the request.
         """
-
-
-class HostedBackend(VLMBackend):
-    """A provider's API through its official SDK: the key, endpoint and time limit every such backend holds.
-
-    Subclasses set ``official_base_url`` and build their SDK client in :meth:`_make_client`, with the
-    SDK's own retries off (``complete`` retries, the same way for every provider).
-
-    Args:
-        model: the model id the provider knows.
-        api_key: the key; kept only to build the client and to redact it from error messages.
-        base_url: another endpoint (an OpenAI-compatible server, a proxy, a test server), or None for
-            the provider's own.
-        timeout_s: time limit of one attempt [s].
-        **options: cache, recorder, retry, rng (see :class:`VLMBackend`).
-    """
-
-    official_base_url: str
-
-    def __init__(
-        self,
-        model: str,
-        *,
-        api_key: str,
-        base_url: str | None = None,
-        timeout_s: float = DEFAULT_TIMEOUT_S,
-        **options: Any,
-    ) -> None:
-        super().__init__(model, endpoint=base_url.rstrip("/") if base_url else None, **options)
-        self._secret = api_key
-        self._timeout_s = timeout_s
-        self._base_url = base_url or self.official_base_url
-        self._client = self._make_client(api_key, self._base_url, timeout_s)
-
-    @abstractmethod
-    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> Any:
-        """The SDK client for ``base_url``, with a ``timeout_s`` limit and no retries of its own."""
-
-
-def redact(text: str, secret: str | None) -> str:
-    """``text`` with every occurrence of ``secret`` (an API key) replaced."""
-    return text.replace(secret, _REDACTED) if secret else text
-
-
-def http_failure(
-    backend: VLMBackend, status: int, api_message: str, *, retry_after_s: float | None, secret: str | None
-) -> Exception:
-    """The exception for an HTTP error status, retryable or not.
-
-    :class:`RetryableFailure` for a time-out, rate limit or server error; otherwise
-    :class:`ModelRequestError` with a hint at the fix.
-
-    Args:
-        backend: the backend that got the status (for its name and key variable).
-        status: the HTTP status.
-        api_message: the error message the API sent (the key is redacted from it here).
-        retry_after_s: the server's requested wait [s], if any.
-        secret: the API key to redact.
-    """
-    message = " ".join(redact(api_message, secret).split())[:300]
-    if status in _RETRYABLE_STATUSES:
-        return RetryableFailure(f"HTTP {status}: {message}", status=status, retry_after_s=retry_after_s)
-    hints = {
-        401: f"check the API key in {backend.key_env}",
-        403: f"check the API key in {backend.key_env} and its permissions",
-        404: f"check the model name {backend.model!r} and the base URL",
-    }
-    hint = hints.get(status, "the request was not retried")
-    return ModelRequestError(f"{backend.name}: HTTP {status} from the API: {message} ({hint})", status=status)
-
-
-def parse_retry_after(headers: Mapping[str, str] | None) -> float | None:
-    """The wait a response asks for [s], from ``retry-after-ms`` or ``retry-after`` (seconds)."""
-    if not headers:
-        return None
-    lowered = {key.lower(): value for key, value in headers.items()}
-    for name, scale in (("retry-after-ms", 1e-3), ("retry-after", 1.0)):
-        try:
-            value = float(lowered[name]) * scale
-        except (KeyError, ValueError):
-            continue
-        if value >= 0:
-            return value
-    return None

@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from chain_of_modality.vlm.base import Reply
 from chain_of_modality.vlm.errors import CacheError
 from chain_of_modality.vlm.messages import digest
+from chain_of_modality.vlm.reply import Reply
 
 SCHEMA_VERSION = 1
 _KEY_VERSION = 1

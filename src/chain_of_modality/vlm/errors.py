@@ -10,9 +10,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.vlm.reply import Reply, Usage
 
 if TYPE_CHECKING:
-    from chain_of_modality.vlm.base import Reply, Usage
     from chain_of_modality.vlm.messages import Message
 
 
@@ -32,8 +32,6 @@ class ModelError(ChainOfModalityError):
     @property
     def usage(self) -> Usage:
         """What the replies received before the failure cost."""
-        from chain_of_modality.vlm.base import Usage
-
         return sum((Usage.of_reply(reply) for reply in self.replies), Usage())
 
 

@@ -13,12 +13,15 @@ import types
 from collections.abc import Mapping
 from pathlib import Path
 
-from chain_of_modality.vlm.base import DEFAULT_MAX_RETRIES, DEFAULT_TIMEOUT_S, RetryPolicy, VLMBackend
+from chain_of_modality.vlm.base import DEFAULT_MAX_RETRIES, RetryPolicy, VLMBackend
 from chain_of_modality.vlm.cache import ResponseCache
 from chain_of_modality.vlm.errors import MissingAPIKey, UnknownBackendError
+from chain_of_modality.vlm.hosted import DEFAULT_TIMEOUT_S
 from chain_of_modality.vlm.replay import Recorder, ReplayBackend
 
 PROVIDERS = ("openai", "gemini", "anthropic", "replay")
+# The spec of the offline reasoner: accepted wherever a model is, but it is no backend.
+BUILTIN_REASONER = "builtin"
 # Where each provider's key is looked for, in order.
 KEY_VARIABLES: dict[str, tuple[str, ...]] = {
     "openai": ("OPENAI_API_KEY",),
@@ -80,9 +83,10 @@ def make_backend(
     """
     provider, colon, rest = spec.partition(":")
     provider = provider.strip().lower()
-    if provider == "builtin":
+    if provider == BUILTIN_REASONER:
         raise UnknownBackendError(
-            "'builtin' is the offline reasoner, not a model: the reasoning stage runs it without a backend"
+            f"{BUILTIN_REASONER!r} is the offline reasoner, not a model: "
+            "the reasoning stage runs it without a backend"
         )
     if provider not in PROVIDERS:
         raise UnknownBackendError(f"unknown backend {spec!r}; {_suggestion(spec, provider, bool(colon))}")
@@ -148,4 +152,4 @@ def _suggestion(spec: str, provider: str, has_colon: bool) -> str:
         hint = f"did you mean {guess!r}? "
     else:  # a bare model name such as gpt-4o
         hint = f"did you mean '{guess}:{spec.strip()}'? "
-    return f"{hint}backends are {', '.join(f'{name}:...' for name in PROVIDERS)} (and builtin)"
+    return f"{hint}backends are {', '.join(f'{name}:...' for name in PROVIDERS)} (and {BUILTIN_REASONER})"

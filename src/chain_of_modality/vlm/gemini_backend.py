@@ -23,20 +23,10 @@ from google.genai import errors as genai_errors
 from google.genai import types
 from google.genai.client import DebugConfig
 
-from chain_of_modality.vlm.base import (
-    FINISH_LENGTH,
-    FINISH_REFUSAL,
-    FINISH_STOP,
-    HostedBackend,
-    Reply,
-    RetryableFailure,
-    http_failure,
-    parse_retry_after,
-    redact,
-)
+from chain_of_modality.vlm.hosted import HostedBackend, parse_retry_after
 from chain_of_modality.vlm.messages import Message, TextPart
+from chain_of_modality.vlm.reply import FINISH_LENGTH, FINISH_REFUSAL, FINISH_STOP, Reply
 
-OFFICIAL_BASE_URL = "https://generativelanguage.googleapis.com/"
 _ROLES = {"user": "user", "assistant": "model"}
 _REFUSALS = frozenset(
     {
@@ -75,8 +65,7 @@ class GeminiBackend(HostedBackend):
 
     kind = "gemini"
     key_env = "GEMINI_API_KEY (or GOOGLE_API_KEY)"
-
-    official_base_url = OFFICIAL_BASE_URL
+    official_base_url = "https://generativelanguage.googleapis.com/"
 
     def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> genai.Client:
         http_options = types.HttpOptions(
@@ -106,18 +95,12 @@ class GeminiBackend(HostedBackend):
                 model=self.model, contents=contents, config=config
             )
         except genai_errors.APIError as error:
-            raise http_failure(
-                self,
-                error.code,
-                str(error.message or error.status or error),
-                retry_after_s=_retry_after(error),
-                secret=self._secret,
-            ) from None
+            api_message = str(error.message or error.status or error)
+            raise self._http_failure(error.code, api_message, _retry_after(error)) from None
         except _TIMEOUT_ERRORS:
-            raise RetryableFailure(f"time-out after {self._timeout_s:g} s") from None
+            raise self._timed_out() from None
         except _TRANSPORT_ERRORS as error:
-            cause = redact(str(error) or type(error).__name__, self._secret)
-            raise RetryableFailure(f"no connection to {self._base_url}: {cause}") from None
+            raise self._unreachable(self._base_url, str(error) or type(error).__name__) from None
         return _reply(response, self.model)
 
 

@@ -17,61 +17,40 @@ from typing import Any
 
 import openai
 
-from chain_of_modality.vlm.base import (
-    FINISH_LENGTH,
-    FINISH_REFUSAL,
-    FINISH_STOP,
-    HostedBackend,
-    Reply,
-    RetryableFailure,
-    http_failure,
-    parse_retry_after,
-    redact,
-)
+from chain_of_modality.vlm.hosted import StainlessBackend
 from chain_of_modality.vlm.messages import ImagePart, Message, TextPart
+from chain_of_modality.vlm.reply import FINISH_LENGTH, FINISH_REFUSAL, FINISH_STOP, Reply
 
-OFFICIAL_BASE_URL = "https://api.openai.com/v1"
 _FINISH_REASONS = {"stop": FINISH_STOP, "length": FINISH_LENGTH, "content_filter": FINISH_REFUSAL}
 
 
-class OpenAIBackend(HostedBackend):
+class OpenAIBackend(StainlessBackend):
     """``openai:MODEL``: the official ``openai`` SDK, against the OpenAI API or a compatible server."""
 
     kind = "openai"
     key_env = "OPENAI_API_KEY"
+    official_base_url = "https://api.openai.com/v1"
+    sdk = openai
+    client_class = openai.OpenAI
 
-    official_base_url = OFFICIAL_BASE_URL
-
-    def _make_client(self, api_key: str, base_url: str, timeout_s: float) -> openai.OpenAI:
-        return openai.OpenAI(api_key=api_key, base_url=base_url, timeout=timeout_s, max_retries=0)
-
-    def _complete(
+    def _send(
         self, messages: tuple[Message, ...], *, temperature: float, max_tokens: int, seed: int | None
-    ) -> Reply:
+    ) -> Any:
         limit = {"max_tokens" if self.endpoint else "max_completion_tokens": max_tokens}
         extra = {} if seed is None else {"seed": seed}
-        try:
-            completion = self._client.chat.completions.create(
-                model=self.model,
-                messages=[_message(message) for message in messages],
-                temperature=temperature,
-                **limit,
-                **extra,
-            )
-        except openai.APITimeoutError:
-            raise RetryableFailure(f"time-out after {self._timeout_s:g} s") from None
-        except openai.APIConnectionError as error:
-            cause = redact(str(error.__cause__ or error), self._secret)
-            raise RetryableFailure(f"no connection to {self._client.base_url}: {cause}") from None
-        except openai.APIStatusError as error:
-            body = error.body if isinstance(error.body, dict) else {}
-            raise http_failure(
-                self,
-                error.status_code,
-                str(body.get("message") or error.message),
-                retry_after_s=parse_retry_after(error.response.headers),
-                secret=self._secret,
-            ) from None
+        return self._client.chat.completions.create(
+            model=self.model,
+            messages=[_message(message) for message in messages],
+            temperature=temperature,
+            **limit,
+            **extra,
+        )
+
+    def _api_message(self, error: openai.APIStatusError) -> str:
+        body = error.body if isinstance(error.body, dict) else {}
+        return str(body.get("message") or error.message)
+
+    def _read(self, completion: Any) -> Reply:
         # Compatible servers leave out fields the official API always sends: read defensively.
         usage = getattr(completion, "usage", None)
         tokens_in = getattr(usage, "prompt_tokens", None) or 0

@@ -6,9 +6,10 @@ from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 from chain_of_modality.errors import PlanParseError
-from chain_of_modality.vlm.base import DEFAULT_MAX_TOKENS, DEFAULT_STAGE, CallLog, Reply, VLMBackend
+from chain_of_modality.vlm.base import DEFAULT_MAX_TOKENS, DEFAULT_STAGE, CallLog, VLMBackend
 from chain_of_modality.vlm.errors import ModelError, ModelReplyUnusable
 from chain_of_modality.vlm.messages import Message
+from chain_of_modality.vlm.reply import Reply
 
 T = TypeVar("T")
 

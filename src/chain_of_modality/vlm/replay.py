@@ -21,9 +21,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from chain_of_modality.vlm.base import Reply, VLMBackend
+from chain_of_modality.vlm.base import VLMBackend
 from chain_of_modality.vlm.errors import ReplayError
 from chain_of_modality.vlm.messages import Message, request_document, request_key
+from chain_of_modality.vlm.reply import Reply
 
 RECORD_VERSION = 1
 _PARAMETERS = ("temperature", "max_tokens", "seed")
