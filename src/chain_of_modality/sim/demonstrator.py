@@ -18,6 +18,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -303,41 +304,37 @@ def _add_torso(spec: mujoco.MjSpec, person: Demonstrator) -> None:
     sleeve = [*person.sleeve, 1.0]
     skin = [*person.skin, 1.0]
     body = spec.worldbody.add_body(name="person", pos=[0, SHOULDER_Y, SHOULDER_Z])
-    body.add_geom(
-        name="person_chest",
-        type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    _visual_geom(
+        body,
+        "person_chest",
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        sleeve,
         size=[SHOULDER_HALF_WIDTH * 0.95, 0.1, 0.3],
         pos=[0, -0.01, -0.22],
-        rgba=sleeve,
-        contype=0,
-        conaffinity=0,
     )
-    body.add_geom(
-        name="person_shoulders",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+    _visual_geom(
+        body,
+        "person_shoulders",
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        sleeve,
         fromto=[-SHOULDER_HALF_WIDTH, 0, 0, SHOULDER_HALF_WIDTH, 0, 0],
         size=[0.055, 0, 0],
-        rgba=sleeve,
-        contype=0,
-        conaffinity=0,
     )
-    body.add_geom(
-        name="person_neck",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+    _visual_geom(
+        body,
+        "person_neck",
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        skin,
         fromto=[0, -0.01, 0.02, 0, -0.01, 0.12],
         size=[0.045, 0, 0],
-        rgba=skin,
-        contype=0,
-        conaffinity=0,
     )
-    body.add_geom(
-        name="person_head",
-        type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    _visual_geom(
+        body,
+        "person_head",
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        [*person.hair, 1.0],
         size=[0.075, 0.09, 0.1],
         pos=[0, -0.02, 0.22],
-        rgba=[*person.hair, 1.0],
-        contype=0,
-        conaffinity=0,
     )
 
 
@@ -345,44 +342,40 @@ def _add_arm(spec: mujoco.MjSpec, side: str, person: Demonstrator, skin: list[fl
     scale = person.hand_scale
     capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
     upper = spec.worldbody.add_body(name=f"{side}_upper_arm", mocap=True)
-    upper.add_geom(
-        name=f"{side}_upper_arm",
-        type=capsule,
+    _visual_geom(
+        upper,
+        f"{side}_upper_arm",
+        capsule,
+        [*person.sleeve, 1.0],
         fromto=[-UPPER_ARM_LENGTH * scale, 0, 0, 0, 0, 0],
         size=[_UPPER_ARM_RADIUS * scale, 0, 0],
-        rgba=[*person.sleeve, 1.0],
-        contype=0,
-        conaffinity=0,
     )
     forearm = spec.worldbody.add_body(name=f"{side}_forearm", mocap=True)
     length = FOREARM_LENGTH * scale
-    forearm.add_geom(
-        name=f"{side}_forearm_wrist",
-        type=capsule,
+    _visual_geom(
+        forearm,
+        f"{side}_forearm_wrist",
+        capsule,
+        skin,
         fromto=[-0.55 * length, 0, 0, -0.012, 0, 0],
         size=[_FOREARM_RADII[0] * scale, 0, 0],
-        rgba=skin,
-        contype=0,
-        conaffinity=0,
     )
-    forearm.add_geom(
-        name=f"{side}_forearm_elbow",
-        type=capsule,
+    _visual_geom(
+        forearm,
+        f"{side}_forearm_elbow",
+        capsule,
+        skin,
         fromto=[-length, 0, 0, -0.5 * length, 0, 0],
         size=[_FOREARM_RADII[1] * scale, 0, 0],
-        rgba=skin,
-        contype=0,
-        conaffinity=0,
     )
     if armband:
-        forearm.add_geom(
-            name=f"{side}_armband",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        _visual_geom(
+            forearm,
+            f"{side}_armband",
+            mujoco.mjtGeom.mjGEOM_CYLINDER,
+            _ARMBAND_RGBA,
             fromto=[-0.78 * length, 0, 0, -0.66 * length, 0, 0],
             size=[_FOREARM_RADII[1] * scale + 0.004, 0, 0],
-            rgba=_ARMBAND_RGBA,
-            contype=0,
-            conaffinity=0,
         )
 
 
@@ -390,14 +383,13 @@ def _add_hand(parent: mujoco.MjsBody, side: str, scale: float, skin: list[float]
     ys = mirror(side)
     capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
     hand = parent.add_body(name=f"{side}_hand", mocap=mocap)
-    hand.add_geom(
-        name=f"{side}_palm",
-        type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    _visual_geom(
+        hand,
+        f"{side}_palm",
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        skin,
         size=[s * scale for s in _PALM_HALF],
         pos=[_PALM_CENTRE_X * scale, 0, 0],
-        rgba=skin,
-        contype=0,
-        conaffinity=0,
     )
     hand.add_site(
         name=f"{side}_palm", pos=[_PALM_CENTRE_X * scale, 0, -_PALM_HALF[2] * scale], size=[0.004, 0, 0]
@@ -411,14 +403,13 @@ def _add_hand(parent: mujoco.MjsBody, side: str, scale: float, skin: list[float]
             r = radius * scale * (1.0 if k == 1 else 0.92)
             body = body.add_body(name=f"{side}_{finger}_{k}", pos=pos)
             body.add_joint(name=f"{side}_{finger}_{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
-            body.add_geom(
-                name=f"{side}_{finger}_{k}",
-                type=capsule,
+            _visual_geom(
+                body,
+                f"{side}_{finger}_{k}",
+                capsule,
+                skin,
                 fromto=[0, 0, 0, length * scale, 0, 0],
                 size=[r, 0, 0],
-                rgba=skin,
-                contype=0,
-                conaffinity=0,
             )
             pos = [length * scale, 0.0, 0.0]
         if finger == "middle":
@@ -445,14 +436,20 @@ def _add_thumb(hand: mujoco.MjsBody, side: str, scale: float, skin: list[float])
         body = body.add_body(name=f"{side}_thumb_segment_{k}", pos=pos, quat=quat if k == 0 else [1, 0, 0, 0])
         if k:
             body.add_joint(name=f"{side}_thumb_{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
-        body.add_geom(
-            name=f"{side}_thumb_{k}",
-            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        _visual_geom(
+            body,
+            f"{side}_thumb_{k}",
+            mujoco.mjtGeom.mjGEOM_CAPSULE,
+            skin,
             fromto=[0, 0, 0, length * scale, 0, 0],
             size=[radius * scale, 0, 0],
-            rgba=skin,
-            contype=0,
-            conaffinity=0,
         )
         pos = [length * scale, 0.0, 0.0]
     body.add_site(name=f"{side}_thumb_tip", pos=pos, size=[0.004, 0, 0])
+
+
+def _visual_geom(
+    parent: mujoco.MjsBody, name: str, kind: mujoco.mjtGeom, rgba: Sequence[float], **shape: Any
+) -> None:
+    """Add a geom that is seen but collides with nothing (contype and conaffinity 0)."""
+    parent.add_geom(name=name, type=kind, rgba=rgba, contype=0, conaffinity=0, **shape)

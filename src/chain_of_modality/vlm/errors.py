@@ -35,7 +35,19 @@ class ModelError(ChainOfModalityError):
         return sum((Usage.of_reply(reply) for reply in self.replies), Usage())
 
 
-class ModelRefusal(ModelError):
+class ModelReplyError(ModelError):
+    """A reply came (and was paid for) but cannot be used.
+
+    Attributes:
+        reply: the reply as received.
+    """
+
+    def __init__(self, message: str, *, reply: Reply) -> None:
+        super().__init__(message)
+        self.reply = reply
+
+
+class ModelRefusal(ModelReplyError):
     """The model refused (a safety stop, a content filter, a refusal message) or said nothing.
 
     Attributes:
@@ -44,21 +56,12 @@ class ModelRefusal(ModelError):
     """
 
     def __init__(self, message: str, *, reason: str, reply: Reply) -> None:
-        super().__init__(message)
+        super().__init__(message, reply=reply)
         self.reason = reason
-        self.reply = reply
 
 
-class ModelReplyTruncated(ModelError):
-    """The reply stopped at the output-token limit; ``reply.text`` holds the part received.
-
-    Attributes:
-        reply: the truncated reply.
-    """
-
-    def __init__(self, message: str, *, reply: Reply) -> None:
-        super().__init__(message)
-        self.reply = reply
+class ModelReplyTruncated(ModelReplyError):
+    """The reply stopped at the output-token limit; ``reply.text`` holds the part received."""
 
 
 class ModelUnavailable(ModelError):
