@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from chain_of_modality.demo.manifest import DemoManifest
+from chain_of_modality.demo.tracking import track_any
 from chain_of_modality.errors import DemoFormatError, SignalError
 from chain_of_modality.hands import track_image, track_path, track_video
-from chain_of_modality.hands.pipeline import track_any
 from chain_of_modality.hands.tracks import HANDS
 
 PHOTOS = Path(__file__).parent / "data" / "hand-photos"

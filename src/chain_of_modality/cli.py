@@ -198,7 +198,7 @@ def hands(
     ] = 1,
 ) -> None:
     """Track the thumb tip and middle fingertip of each hand with MediaPipe Hands."""
-    from chain_of_modality.hands.pipeline import track_any
+    from chain_of_modality.demo.tracking import track_any
     from chain_of_modality.hands.tracks import save_hands_json
 
     if not (as_json or out or path.is_dir()):

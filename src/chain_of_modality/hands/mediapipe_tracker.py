@@ -37,6 +37,7 @@ import numpy as np
 from chain_of_modality.errors import DemoFormatError, SignalError
 from chain_of_modality.hands.identity import HandDetection, SideAssigner
 from chain_of_modality.hands.tracks import DEFAULT_MAX_GAP_S, HANDS, HandTracks, fill_gaps
+from chain_of_modality.media.video import VideoReader
 
 _THUMB_TIP = 4
 _MIDDLE_TIP = 12
@@ -179,8 +180,6 @@ def track_path(
         raise DemoFormatError(f"{path}: no such file")
     if is_image_path(path):
         return track_image(_read_image(path), mirrored=mirrored)
-    from chain_of_modality.media.video import VideoReader  # here: demo/ may import hands/
-
     with VideoReader(path) as video:
         return track_video(
             video.iter_frames(),

@@ -1,4 +1,8 @@
-"""What ``com hands PATH`` runs: fingertip tracks for a demo folder, a video file or an image."""
+"""What ``com hands PATH`` runs: fingertip tracks for a demo folder, a video file or an image.
+
+It lives in ``demo/``, not ``hands/``: it reads a demo folder's manifest and file names, and
+``hands/`` sits below ``demo/``.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +10,10 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from chain_of_modality.demo.manifest import HANDS_FILE, MANIFEST_FILE, VIDEO_FILE, load_manifest
 from chain_of_modality.hands.mediapipe_tracker import is_image_path, track_path
 from chain_of_modality.hands.tracks import DEFAULT_MAX_GAP_S, HandTracks
+from chain_of_modality.media.video import VideoReader
 
 _REDRAW_EVERY = 10  # frames between progress-bar redraws
 
@@ -42,8 +48,6 @@ def track_any(
     Raises:
         DemoFormatError: a missing or undecodable video or image, or an invalid ``demo.json``.
     """
-    from chain_of_modality.demo.manifest import HANDS_FILE, MANIFEST_FILE, VIDEO_FILE, load_manifest
-
     path = Path(path)
     target = None
     if path.is_dir():
@@ -55,8 +59,6 @@ def track_any(
     if progress_console is None or is_image_path(path) or not path.is_file():
         return track_path(path, mirrored=mirrored, stride=stride, max_gap_s=max_gap_s), target
     from rich.progress import Progress
-
-    from chain_of_modality.media.video import VideoReader
 
     with VideoReader(path) as video:
         total = video.n_frames
