@@ -10,9 +10,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.vlm.reply import Reply, Usage
 
 if TYPE_CHECKING:
-    from chain_of_modality.vlm.base import Reply, Usage
     from chain_of_modality.vlm.messages import Message
 
 
@@ -32,12 +32,22 @@ class ModelError(ChainOfModalityError):
     @property
     def usage(self) -> Usage:
         """What the replies received before the failure cost."""
-        from chain_of_modality.vlm.base import Usage
-
         return sum((Usage.of_reply(reply) for reply in self.replies), Usage())
 
 
-class ModelRefusal(ModelError):
+class ModelReplyError(ModelError):
+    """A reply came (and was paid for) but cannot be used.
+
+    Attributes:
+        reply: the reply as received.
+    """
+
+    def __init__(self, message: str, *, reply: Reply) -> None:
+        super().__init__(message)
+        self.reply = reply
+
+
+class ModelRefusal(ModelReplyError):
     """The model refused (a safety stop, a content filter, a refusal message) or said nothing.
 
     Attributes:
@@ -46,21 +56,12 @@ class ModelRefusal(ModelError):
     """
 
     def __init__(self, message: str, *, reason: str, reply: Reply) -> None:
-        super().__init__(message)
+        super().__init__(message, reply=reply)
         self.reason = reason
-        self.reply = reply
 
 
-class ModelReplyTruncated(ModelError):
-    """The reply stopped at the output-token limit; ``reply.text`` holds the part received.
-
-    Attributes:
-        reply: the truncated reply.
-    """
-
-    def __init__(self, message: str, *, reply: Reply) -> None:
-        super().__init__(message)
-        self.reply = reply
+class ModelReplyTruncated(ModelReplyError):
+    """The reply stopped at the output-token limit; ``reply.text`` holds the part received."""
 
 
 class ModelUnavailable(ModelError):
