@@ -89,7 +89,7 @@ def test_types_are_not_coerced():
     assert "n_frames: Input should be a valid integer (got 600.5)" in problem(n_frames=600.5)
     assert 'mirrored: Input should be a valid boolean (got "yes")' in problem(mirrored="yes")
     assert "fps: Input should be greater than 0 (got -1)" in problem(fps=-1)
-    assert "modalities.1: Input should be 'image', 'force' or 'hand' (got \"smell\")" in problem(
+    assert "modalities[1]: Input should be 'image', 'force' or 'hand' (got \"smell\")" in problem(
         modalities=["image", "smell"]
     )
 

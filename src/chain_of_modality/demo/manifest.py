@@ -29,14 +29,13 @@ Unknown keys are refused too (a typo would otherwise be silently ignored).
 from __future__ import annotations
 
 import difflib
-import json
-import math
 from pathlib import Path, PurePosixPath
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.jsonfile import STRICT, parse_json
 from chain_of_modality.media.files import file_label, require_file
 
 FORMAT_NAME = "chain-of-modality-demo"
@@ -66,7 +65,7 @@ _FORBIDDEN_KEYS = {
 class _Strict(BaseModel):
     """Frozen, no unknown keys, no silent type coercion ("30" is not a number)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
+    model_config = STRICT
 
 
 class EmgInfo(_Strict):
@@ -192,12 +191,7 @@ def parse_manifest(text: str, label: str = MANIFEST_FILE) -> DemoManifest:
         DemoFormatError: not JSON, not an object, a ``task`` key, unknown keys, a missing
             or invalid field, or fields that contradict each other; one line naming them.
     """
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise DemoFormatError(
-            f"{label}: not valid JSON ({error.msg} at line {error.lineno}, column {error.colno}); {_FIX}"
-        ) from None
+    document = parse_json(text, Any, DemoFormatError, label=label, fix=_FIX)
     if not isinstance(document, dict):
         raise DemoFormatError(f"{label}: must hold a JSON object, got {type(document).__name__}; {_FIX}")
     for key, why in _FORBIDDEN_KEYS.items():
@@ -210,11 +204,7 @@ def parse_manifest(text: str, label: str = MANIFEST_FILE) -> DemoManifest:
     missing = [key for key in ("format", "version") if key not in document]
     if missing:
         raise DemoFormatError(f"{label}: lacks {' and '.join(missing)}; a demo.json starts with {_header()}")
-    try:
-        # JSON mode: arrays become tuples, but "30" is still not a number.
-        return DemoManifest.model_validate_json(text)
-    except ValidationError as error:
-        raise DemoFormatError(f"{label}: {_describe(error)}; {_FIX}") from None
+    return parse_json(text, DemoManifest, DemoFormatError, label=label, fix=_FIX)
 
 
 def load_manifest(path: str | Path) -> DemoManifest:
@@ -254,30 +244,6 @@ def _check_keys(document: dict[str, Any], model: type[BaseModel], label: str, wh
         f"{label}: unknown key{'s' if len(unknown) > 1 else ''} {', '.join(hints)}; "
         f"allowed: {', '.join(allowed)}"
     )
-
-
-def _describe(error: ValidationError) -> str:
-    """Pydantic's errors as one line: ``fps: Input should be greater than 0 (got -3)``."""
-    parts = []
-    for item in error.errors(include_url=False):
-        where = ".".join(str(part) for part in item["loc"] if not str(part).startswith("function-"))
-        message = item["msg"].removeprefix("Value error, ")
-        value = item.get("input")
-        # Our own validators' messages already quote the value.
-        quoted = item["type"] in ("missing", "value_error") or isinstance(value, dict)
-        shown = "" if quoted else f" (got {_short_json(value)})"
-        parts.append(f"{where}: {message}{shown}" if where else message)
-    return "; ".join(parts)
-
-
-def _short_json(value: Any) -> str:
-    try:
-        text = json.dumps(value)
-    except (TypeError, ValueError):
-        text = repr(value)
-    if isinstance(value, float) and not math.isfinite(value):
-        text = str(value)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _header() -> str:

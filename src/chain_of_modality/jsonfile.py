@@ -1,0 +1,137 @@
+"""JSON files read against pydantic models, with one one-line error that names the file and the field.
+
+Every JSON file the project reads (``hands.json``, ``demo.json``, ``plan.json``, ``synth.json``, the
+bench records) goes through :func:`load_json` or :func:`parse_json`; each reader keeps its own
+error class and adds its own fix. A problem reads ``label: field.path[3]: what is wrong (got value)``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import ConfigDict, TypeAdapter, ValidationError
+
+from chain_of_modality.errors import ChainOfModalityError
+
+T = TypeVar("T")
+
+STRICT = ConfigDict(frozen=True, extra="forbid", strict=True)
+"""Frozen, no unknown keys, no silent type coercion ("30" is not a number)."""
+
+
+def load_json(
+    path: str | Path,
+    kind: type[T],
+    error: type[ChainOfModalityError],
+    *,
+    label: str | None = None,
+    fix: str = "",
+) -> T:
+    """Read a JSON file and validate it as ``kind`` (a pydantic model or a dataclass).
+
+    Args:
+        path: the file.
+        kind: what the document must be.
+        error: the reader's error class.
+        label: how messages name the file (default: the path).
+        fix: what the user should do, appended to every message.
+
+    Raises:
+        error: the file is missing, unreadable, not JSON, or does not fit ``kind``.
+    """
+    path = Path(path)
+    label = str(path) if label is None else label
+    try:
+        text = path.read_bytes()
+    except FileNotFoundError:
+        raise error(f"{label}: no such file{_suffix(fix)}") from None
+    except OSError as problem:
+        raise error(f"{label}: cannot read it ({problem.strerror or problem}){_suffix(fix)}") from None
+    return parse_json(text, kind, error, label=label, fix=fix)
+
+
+def parse_json(
+    text: str | bytes, kind: type[T], error: type[ChainOfModalityError], *, label: str, fix: str = ""
+) -> T:
+    """Validate JSON text as ``kind``; JSON arrays may stand for tuples, nothing else is coerced.
+
+    Raises:
+        error: the text is not JSON or does not fit ``kind``; one line naming ``label`` and the field.
+    """
+    try:
+        json.loads(text)
+    except json.JSONDecodeError as problem:
+        raise error(
+            f"{label}: not valid JSON ({problem.msg} at line {problem.lineno}, column {problem.colno})"
+            f"{_suffix(fix)}"
+        ) from None
+    except UnicodeDecodeError as problem:
+        raise error(f"{label}: not UTF-8 text ({problem.reason}){_suffix(fix)}") from None
+    try:
+        return _adapter(kind).validate_json(text)
+    except ValidationError as problem:
+        raise error(f"{label}: {describe(problem)}{_suffix(fix)}") from None
+
+
+def validate_document(
+    document: Any, kind: type[T], error: type[ChainOfModalityError], *, label: str, fix: str = ""
+) -> T:
+    """Validate an already parsed JSON document as ``kind``, with the rules of :func:`parse_json`.
+
+    Raises:
+        error: the document does not fit ``kind``; one line naming ``label`` and the field.
+    """
+    try:
+        text = json.dumps(document)
+    except (TypeError, ValueError) as problem:
+        raise error(f"{label}: not a JSON document ({problem}){_suffix(fix)}") from None
+    return parse_json(text, kind, error, label=label, fix=fix)
+
+
+def field_path(loc: tuple[int | str, ...]) -> str:
+    """A pydantic error location as a path: ``frames[3].hands.right.thumb_tip[0]``."""
+    path = ""
+    for part in loc:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        elif not part.startswith("function-"):
+            path += f".{part}" if path else part
+    return path
+
+
+def describe(error: ValidationError) -> str:
+    """Pydantic's errors as one line: ``fps: Input should be greater than 0 (got -3)``."""
+    parts = []
+    for item in error.errors(include_url=False):
+        where = field_path(item["loc"])
+        message = item["msg"].removeprefix("Value error, ")
+        value = item.get("input")
+        # Our own validators' messages already quote the value.
+        quoted = item["type"] in ("missing", "value_error") or isinstance(value, dict)
+        shown = "" if quoted else f" (got {short_json(value)})"
+        parts.append(f"{where}: {message}{shown}" if where else message)
+    return "; ".join(parts)
+
+
+def short_json(value: Any) -> str:
+    """Short JSON rendering of a bad value for an error message."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        text = str(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+@functools.cache
+def _adapter(kind: type[T]) -> TypeAdapter[T]:
+    return TypeAdapter(kind)
+
+
+def _suffix(fix: str) -> str:
+    return f"; {fix}" if fix else ""
