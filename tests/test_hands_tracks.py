@@ -104,36 +104,42 @@ def corrupt(document_edit):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda d: d.__setitem__("frames", 4), "frames must be a JSON array, got 4"),
-        (lambda d: d.pop("fps"), "the document lacks the key 'fps'"),
+        (
+            lambda d: d.__setitem__("frames", 4),
+            r"^hands.json: frames: Input should be a valid array \(got 4\)",
+        ),
+        (lambda d: d.pop("fps"), "^hands.json: lacks the key 'fps'"),
         (
             lambda d: d.__setitem__("width", "640"),
-            'width must be a positive integer number of pixels, got "640"',
+            r'^hands.json: width: Input should be a valid integer \(got "640"\)',
         ),
         (
             lambda d: d["frames"][2]["hands"]["left"]["thumb_tip"].__setitem__(0, float("nan")),
-            r"frames\[2\].hands.left.thumb_tip\[0\] must be finite, got nan",
+            r"^hands.json: frames\[2\].hands.left.thumb_tip\[0\]: Input should be a finite .* \(got nan\)",
         ),
         (
             lambda d: d["frames"][1]["hands"]["right"].pop("confidence"),
-            r"frames\[1\].hands.right lacks the key 'confidence'",
+            r"^hands.json: frames\[1\].hands.right: lacks the key 'confidence'",
         ),
         (
             lambda d: d["frames"][3]["hands"]["right"].__setitem__("interpolated", 0),
-            r"frames\[3\].hands.right.interpolated must be a JSON boolean, got 0",
+            r"^hands.json: frames\[3\].hands.right.interpolated: Input should be a valid boolean \(got 0\)",
         ),
         (
             lambda d: d["frames"][0]["hands"]["left"].__setitem__("middle_tip", [1.0]),
-            r"frames\[0\].hands.left.middle_tip must be \[x, y\] in pixels, got \[1.0\]",
+            r"^hands.json: frames\[0\].hands.left.middle_tip: List should have at least 2 .* \(got \[1.0\]\)",
         ),
-        (lambda d: d["frames"][2].__setitem__("t", 0.0), r"frames\[2\].t = 0.0 does not increase"),
+        (
+            lambda d: d["frames"][2].__setitem__("t", 0.0),
+            r"^hands.json: frames\[2\].t = 0.0 does not increase",
+        ),
         (
             lambda d: d["frames"][0]["hands"].__setitem__("Left", None),
-            r"frames\[0\].hands has unknown key 'Left'; valid keys: left, right",
+            r"^hands.json: frames\[0\].hands: unknown key 'Left'",
         ),
         (
             lambda d: d["frames"][0]["hands"]["left"].__setitem__("confidence", 1.5),
-            r"frames\[0\].hands.left.confidence must lie in \[0, 1\], got 1.5",
+            r"^hands.json: frames\[0\].hands.left.confidence: Input should be less .* to 1 \(got 1.5\)",
         ),
     ],
 )
@@ -152,7 +158,8 @@ def test_corrupt_files_raise_demo_format_error_with_path(tmp_path):
     nan_json.write_text(json.dumps(document).replace('"thumb_tip": [100.0', '"thumb_tip": [NaN', 1))
     assert "NaN" in nan_json.read_text()
     with pytest.raises(
-        DemoFormatError, match=r"nan.json: frames\[0\].hands.left.thumb_tip\[0\] must be finite"
+        DemoFormatError,
+        match=r"nan.json: frames\[0\].hands.left.thumb_tip\[0\]: Input should be a finite number",
     ):
         load_hands_json(nan_json)
     with pytest.raises(DemoFormatError, match="missing.json: no such file"):

@@ -104,16 +104,25 @@ def field_path(loc: tuple[int | str, ...]) -> str:
 
 
 def describe(error: ValidationError) -> str:
-    """Pydantic's errors as one line: ``fps: Input should be greater than 0 (got -3)``."""
+    """Pydantic's errors as one line: ``fps: Input should be greater than 0 (got -3)``.
+
+    A missing or unknown key is reported at the object that lacks or has it
+    (``frames[1].hands.right: lacks the key 'confidence'``).
+    """
     parts = []
     for item in error.errors(include_url=False):
-        where = field_path(item["loc"])
-        message = item["msg"].removeprefix("Value error, ")
-        value = item.get("input")
-        # Our own validators' messages already quote the value.
-        quoted = item["type"] in ("missing", "value_error") or isinstance(value, dict)
-        shown = "" if quoted else f" (got {short_json(value)})"
-        parts.append(f"{where}: {message}{shown}" if where else message)
+        loc, kind = item["loc"], item["type"]
+        if kind in ("missing", "extra_forbidden") and loc:
+            where = field_path(loc[:-1])
+            message = f"{'lacks the key' if kind == 'missing' else 'unknown key'} {loc[-1]!r}"
+        else:
+            where = field_path(loc)
+            message = item["msg"].removeprefix("Value error, ")
+            value = item.get("input")
+            # Our own validators' messages already quote the value.
+            if kind != "value_error" and not isinstance(value, dict):
+                message += f" (got {short_json(value)})"
+        parts.append(f"{where}: {message}" if where else message)
     return "; ".join(parts)
 
 

@@ -6,13 +6,14 @@ import json
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, Field, field_validator, model_validator
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import DemoFormatError, SignalError
+from chain_of_modality.jsonfile import STRICT, load_json, validate_document
 
 HANDS = ("left", "right")
 TIPS = ("thumb_tip", "middle_tip")
@@ -26,6 +27,7 @@ DEFAULT_MAX_GAP_S = 0.2
 _PIXEL_DECIMALS = 3  # 1/1000 px: far below tracker noise, keeps hands.json small
 _SCORE_DECIMALS = 4
 _TIME_DECIMALS = 6  # 1 us
+_FIX = "recompute it with `com hands`"
 
 
 @dataclass(frozen=True)
@@ -143,83 +145,21 @@ class HandTracks:
         }
 
     @classmethod
-    def from_json(cls, document: Any) -> HandTracks:
+    def from_json(cls, document: Any, *, label: str = "hands.json") -> HandTracks:
         """Validate a ``hands.json`` document and build the tracks.
 
         Args:
             document: the parsed JSON (see :meth:`to_json` for the layout).
+            label: how messages name the file.
 
         Returns:
             The tracks; ``hand_size`` is None unless some hand in the file has one.
 
         Raises:
-            DemoFormatError: a key is missing, a value has the wrong type, a coordinate is
-                NaN or infinite, or times do not increase; the message names the frame and field.
+            DemoFormatError: a key is missing or unknown, a value has the wrong type, a coordinate
+                is NaN or infinite, or times do not increase; the message names the frame and field.
         """
-        doc = _require_type(document, dict, "the document")
-        version = doc.get("format_version", HANDS_JSON_VERSION)
-        if version != HANDS_JSON_VERSION:
-            raise DemoFormatError(
-                f"format_version is {version!r}, this version reads {HANDS_JSON_VERSION}; "
-                "recompute it with `com hands`"
-            )
-        fps = _require_number(_require_key(doc, "fps", "the document"), "fps")
-        if fps <= 0:
-            raise DemoFormatError(f"fps must be positive, got {fps!r}")
-        width = _require_size(_require_key(doc, "width", "the document"), "width")
-        height = _require_size(_require_key(doc, "height", "the document"), "height")
-        source = _require_type(_require_key(doc, "source", "the document"), str, "source")
-        frames = _require_type(_require_key(doc, "frames", "the document"), list, "frames")
-
-        n = len(frames)
-        times = np.empty(n)
-        points = np.full((n, 2, 2, 2), np.nan)
-        confidence = np.full((n, 2), np.nan)
-        interpolated = np.zeros((n, 2), dtype=bool)
-        hand_size = np.full((n, 2), np.nan)
-        for k, frame in enumerate(frames):
-            where = f"frames[{k}]"
-            frame = _require_type(frame, dict, where)
-            times[k] = _require_number(_require_key(frame, "t", where), f"{where}.t")
-            if k and times[k] <= times[k - 1]:
-                raise DemoFormatError(f"{where}.t = {times[k]} does not increase (previous {times[k - 1]})")
-            hands = _require_type(_require_key(frame, "hands", where), dict, f"{where}.hands")
-            unknown = sorted(set(hands) - set(HANDS))
-            if unknown:
-                raise DemoFormatError(
-                    f"{where}.hands has unknown key {unknown[0]!r}; valid keys: left, right"
-                )
-            for h, side in enumerate(HANDS):
-                entry = _require_key(hands, side, f"{where}.hands")
-                if entry is None:
-                    continue
-                field = f"{where}.hands.{side}"
-                entry = _require_type(entry, dict, field)
-                for t, tip in enumerate(TIPS):
-                    points[k, h, t] = _require_point(_require_key(entry, tip, field), f"{field}.{tip}")
-                score = _require_number(_require_key(entry, "confidence", field), f"{field}.confidence")
-                if not 0.0 <= score <= 1.0:
-                    raise DemoFormatError(f"{field}.confidence must lie in [0, 1], got {score}")
-                confidence[k, h] = score
-                interpolated[k, h] = _require_type(
-                    _require_key(entry, "interpolated", field), bool, f"{field}.interpolated"
-                )
-                if "hand_size" in entry:
-                    size = _require_number(entry["hand_size"], f"{field}.hand_size")
-                    if size <= 0:
-                        raise DemoFormatError(f"{field}.hand_size must be positive, got {size}")
-                    hand_size[k, h] = size
-        return cls(
-            fps=fps,
-            width=width,
-            height=height,
-            source=source,
-            times=times,
-            points=points,
-            confidence=confidence,
-            interpolated=interpolated,
-            hand_size=hand_size if np.isfinite(hand_size).any() else None,
-        )
+        return _build(validate_document(document, _HandsDocument, DemoFormatError, label=label, fix=_FIX))
 
     def resample(
         self, fps: float, n_frames: int, *, method: Literal["linear", "nearest"] = "linear"
@@ -356,26 +296,9 @@ def load_hands_json(path: str | os.PathLike[str]) -> HandTracks:
 
     Raises:
         DemoFormatError: the file is missing, is not JSON, or breaks the layout; the
-            message starts with the path.
+            message starts with the path and names the frame and field.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DemoFormatError(f"{path}: no such file; compute it with `com hands`") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise DemoFormatError(f"{path}: cannot read ({error})") from None
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise DemoFormatError(
-            f"{path}: not valid JSON ({error.msg} at line {error.lineno}, column {error.colno}); "
-            "recompute it with `com hands`"
-        ) from None
-    try:
-        return HandTracks.from_json(document)
-    except DemoFormatError as error:
-        raise DemoFormatError(f"{path}: {error}") from None
+    return _build(load_json(path, _HandsDocument, DemoFormatError, fix=_FIX))
 
 
 def save_hands_json(tracks: HandTracks, path: str | os.PathLike[str]) -> None:
@@ -398,45 +321,93 @@ def _bounded_gaps(seen: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(starts[: len(stops)].tolist(), stops.tolist(), strict=True))
 
 
-def _require_key(mapping: dict[str, Any], key: str, where: str) -> Any:
-    if key not in mapping:
-        raise DemoFormatError(f"{where} lacks the key {key!r}")
-    return mapping[key]
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+_Point = Annotated[list[_Finite], Field(min_length=2, max_length=2)]
+"""[x, y] in pixels."""
 
 
-def _require_type(value: Any, kind: type, field: str) -> Any:
-    if not isinstance(value, kind):
-        raise DemoFormatError(f"{field} must be a JSON {_JSON_NAMES[kind]}, got {_describe(value)}")
-    return value
+class _Hand(BaseModel):
+    """One seen hand in one frame of ``hands.json``."""
+
+    model_config = STRICT
+
+    thumb_tip: _Point
+    middle_tip: _Point
+    confidence: float = Field(ge=0.0, le=1.0, allow_inf_nan=False)
+    interpolated: bool
+    # Absent means unknown; NaN is never valid input, so it can stand for "absent" here.
+    hand_size: float = Field(default=math.nan, gt=0.0, allow_inf_nan=False)
 
 
-def _require_number(value: Any, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DemoFormatError(f"{field} must be a number, got {_describe(value)}")
-    if not math.isfinite(value):
-        raise DemoFormatError(f"{field} must be finite, got {value}")
-    return float(value)
+class _Hands(BaseModel):
+    """Both hands of a frame, each null when unseen (both keys are required)."""
+
+    model_config = STRICT
+
+    left: _Hand | None
+    right: _Hand | None
 
 
-def _require_size(value: Any, field: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise DemoFormatError(f"{field} must be a positive integer number of pixels, got {_describe(value)}")
-    return value
+class _Frame(BaseModel):
+    """One frame of ``hands.json``."""
+
+    model_config = STRICT
+
+    t: _Finite
+    hands: _Hands
 
 
-def _require_point(value: Any, field: str) -> list[float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise DemoFormatError(f"{field} must be [x, y] in pixels, got {_describe(value)}")
-    return [_require_number(v, f"{field}[{i}]") for i, v in enumerate(value)]
+class _HandsDocument(BaseModel):
+    """The ``hands.json`` document (see :meth:`HandTracks.to_json`)."""
+
+    model_config = STRICT
+
+    format_version: int = HANDS_JSON_VERSION
+    fps: float = Field(gt=0.0, allow_inf_nan=False)
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    source: str
+    frames: list[_Frame]
+
+    @field_validator("format_version")
+    @classmethod
+    def _known_version(cls, version: int) -> int:
+        if version != HANDS_JSON_VERSION:
+            raise ValueError(f"is {version!r}, this version reads {HANDS_JSON_VERSION}")
+        return version
+
+    @model_validator(mode="after")
+    def _increasing(self) -> _HandsDocument:
+        for k in range(1, len(self.frames)):
+            now, before = self.frames[k].t, self.frames[k - 1].t
+            if now <= before:
+                raise ValueError(f"frames[{k}].t = {now} does not increase (previous {before})")
+        return self
 
 
-_JSON_NAMES = {dict: "object", list: "array", str: "string", bool: "boolean"}
-
-
-def _describe(value: Any) -> str:
-    """Short JSON rendering of a bad value for an error message."""
-    try:
-        text = json.dumps(value)
-    except (TypeError, ValueError):
-        text = type(value).__name__
-    return text if len(text) <= 40 else text[:37] + "..."
+def _build(document: _HandsDocument) -> HandTracks:
+    """The tracks of a validated document; ``hand_size`` None unless some hand has one."""
+    n = len(document.frames)
+    points = np.full((n, 2, 2, 2), np.nan)
+    confidence = np.full((n, 2), np.nan)
+    interpolated = np.zeros((n, 2), dtype=bool)
+    hand_size = np.full((n, 2), np.nan)
+    for k, frame in enumerate(document.frames):
+        for h, entry in enumerate((frame.hands.left, frame.hands.right)):
+            if entry is None:
+                continue
+            points[k, h] = (entry.thumb_tip, entry.middle_tip)
+            confidence[k, h] = entry.confidence
+            interpolated[k, h] = entry.interpolated
+            hand_size[k, h] = entry.hand_size
+    return HandTracks(
+        fps=document.fps,
+        width=document.width,
+        height=document.height,
+        source=document.source,
+        times=np.array([frame.t for frame in document.frames], dtype=np.float64),
+        points=points,
+        confidence=confidence,
+        interpolated=interpolated,
+        hand_size=hand_size if np.isfinite(hand_size).any() else None,
+    )
