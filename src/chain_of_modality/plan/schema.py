@@ -4,13 +4,23 @@ from __future__ import annotations
 
 import ast
 import json
+from collections.abc import Callable, Collection
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    StrictInt,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import PlanParseError
+from chain_of_modality.jsonfile import load_json, validate_document
 from chain_of_modality.plan.skills import (
     ANGLE_RANGE,
     ARMS,
@@ -25,6 +35,17 @@ PLAN_VERSION = 1
 _VALUE_FIELDS = ("object", "target", "force", "direction", "angle")
 
 
+def _one_of(names: Collection[str], complaint: Callable[[str], str]) -> AfterValidator:
+    """A check that a name is one of ``names``; ``complaint(value)`` says what is wrong otherwise."""
+
+    def check(value: str) -> str:
+        if value not in names:
+            raise ValueError(complaint(value))
+        return value
+
+    return AfterValidator(check)
+
+
 class Step(BaseModel):
     """One step of a plan: a skill, the arm that performs it and the skill's control parameters.
 
@@ -33,8 +54,10 @@ class Step(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    skill: str
-    arm: str
+    skill: Annotated[
+        str, _one_of(SKILLS_BY_NAME, lambda v: f"unknown skill {v!r}; skills are {', '.join(SKILLS_BY_NAME)}")
+    ]
+    arm: Annotated[str, _one_of(ARMS, lambda v: f"arm must be 'left' or 'right', not {v!r}")]
     object: str | None = None
     target: str | None = None
     force: float | None = None
@@ -42,20 +65,6 @@ class Step(BaseModel):
     angle: float | None = None
     start: float | None = None
     end: float | None = None
-
-    @field_validator("skill")
-    @classmethod
-    def _known_skill(cls, value: str) -> str:
-        if value not in SKILLS_BY_NAME:
-            raise ValueError(f"unknown skill {value!r}; skills are {', '.join(SKILLS_BY_NAME)}")
-        return value
-
-    @field_validator("arm")
-    @classmethod
-    def _known_arm(cls, value: str) -> str:
-        if value not in ARMS:
-            raise ValueError(f"arm must be 'left' or 'right', not {value!r}")
-        return value
 
     @model_validator(mode="after")
     def _fits_skill(self) -> Step:
@@ -151,34 +160,40 @@ class TaskPlan(BaseModel):
 
     @classmethod
     def from_json(cls, document: Any, *, source: str = "plan.json") -> TaskPlan:
-        """Read a ``plan.json`` document (or a bare list of step objects)."""
-        steps = document.get("steps") if isinstance(document, dict) else document
-        if isinstance(document, dict) and document.get("version", PLAN_VERSION) != PLAN_VERSION:
-            raise PlanParseError(
-                f"{source}: plan format version {document['version']!r} is not {PLAN_VERSION}"
-            )
-        if not isinstance(steps, list):
-            raise PlanParseError(f"{source}: expected a list of steps under 'steps'")
-        parsed = []
-        for index, fields in enumerate(steps, 1):
-            if not isinstance(fields, dict):
-                raise PlanParseError(f"{source}: step {index} is not an object")
-            parsed.append(_build_step(dict(fields), where=f"{source}: step {index}"))
-        return cls(steps=tuple(parsed))
+        """Read a ``plan.json`` document (or a bare list of step objects).
+
+        Raises:
+            PlanParseError: the document is not a plan; one line naming ``source`` and the field.
+        """
+        if isinstance(document, list):
+            document = {"steps": document}
+        return cls(steps=validate_document(document, _PlanDocument, PlanParseError, label=source).steps)
+
+
+class _PlanDocument(BaseModel):
+    """The ``plan.json`` document: format, version and the steps."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    format: Literal["chain-of-modality-plan"] = PLAN_FORMAT
+    version: StrictInt = PLAN_VERSION
+    steps: tuple[Step, ...]
+
+    @field_validator("version")
+    @classmethod
+    def _known_version(cls, version: int) -> int:
+        if version != PLAN_VERSION:
+            raise ValueError(f"plan format version {version!r} is not {PLAN_VERSION}")
+        return version
 
 
 def load_plan(path: str | Path) -> TaskPlan:
-    """Read a ``plan.json`` file."""
-    path = Path(path)
-    try:
-        document = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise PlanParseError(f"{path}: no such file") from None
-    except OSError as error:
-        raise PlanParseError(f"{path}: cannot read it ({error.strerror})") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise PlanParseError(f"{path}: not valid JSON ({error})") from None
-    return TaskPlan.from_json(document, source=str(path))
+    """Read a ``plan.json`` file.
+
+    Raises:
+        PlanParseError: the file is missing, unreadable, not JSON or not a plan; the message names it.
+    """
+    return TaskPlan(steps=load_json(path, _PlanDocument, PlanParseError).steps)
 
 
 def save_plan(plan: TaskPlan, path: str | Path) -> Path:
