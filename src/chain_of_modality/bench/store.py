@@ -22,8 +22,11 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+from pydantic import BaseModel
+
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.jsonfile import STRICT, load_json, parse_json
 
 RESULTS_FILE = "results.jsonl"
 OPTIONS_FILE = "run.json"
@@ -32,6 +35,25 @@ _LOCK_FILE = ".lock"
 
 class BenchError(ChainOfModalityError):
     """A benchmark run cannot go on: its folder, its options or one of its units."""
+
+
+class _ResultLine(BaseModel):
+    """One line of ``results.jsonl``: a finished unit's key and result."""
+
+    model_config = STRICT
+
+    key: dict[str, Any]
+    result: Any
+
+
+class _RunOptions(BaseModel):
+    """``run.json``: the options a run was started with (see :func:`check_options`)."""
+
+    model_config = STRICT
+
+    command: str
+    fixed: dict[str, Any]
+    grows: dict[str, Any]
 
 
 def unit_id(key: Mapping[str, Any]) -> str:
@@ -64,15 +86,14 @@ class ResultStore:
         data = self.path.read_bytes()
         *lines, tail = data.split(b"\n")
         for number, raw in enumerate(lines, 1):
-            try:
-                record = json.loads(raw)
-                key, result = record["key"], record["result"]
-            except (ValueError, TypeError, KeyError):
-                raise BenchError(
-                    f"{self.path}:{number} is not a result line: delete that line (its unit is redone) "
-                    "or start a new run folder"
-                ) from None
-            self._results.setdefault(unit_id(key), (key, result))
+            record = parse_json(
+                raw,
+                _ResultLine,
+                BenchError,
+                label=f"{self.path}:{number} is not a result line",
+                fix="delete that line (its unit is redone) or start a new run folder",
+            )
+            self._results.setdefault(unit_id(record.key), (record.key, record.result))
         if tail:
             with open(self.path, "r+b") as handle:
                 handle.truncate(len(data) - len(tail))
@@ -158,11 +179,8 @@ class BenchRun:
     def _check_options(self) -> None:
         path = self.run_dir / OPTIONS_FILE
         if path.exists():
-            try:
-                stored = json.loads(path.read_text(encoding="utf-8"))
-            except ValueError:
-                raise BenchError(f"{path} is not JSON: delete it only if the run folder is yours") from None
-            check_options(stored, self.options, where=self.run_dir)
+            stored = load_json(path, _RunOptions, BenchError, fix="delete it only if the run folder is yours")
+            check_options(stored.model_dump(), self.options, where=self.run_dir)
         write_text_atomic(path, json.dumps(self.options, indent=2, sort_keys=True) + "\n")
 
 
