@@ -112,9 +112,12 @@ def describe(error: ValidationError) -> str:
     parts = []
     for item in error.errors(include_url=False):
         loc, kind = item["loc"], item["type"]
-        if kind in ("missing", "extra_forbidden") and loc:
-            where = field_path(loc[:-1])
-            message = f"{'lacks the key' if kind == 'missing' else 'unknown key'} {loc[-1]!r}"
+        if kind in _MISSING + _UNKNOWN and loc:
+            where, last = field_path(loc[:-1]), loc[-1]
+            if kind in _UNKNOWN:
+                message = f"unknown key {last!r}"
+            else:
+                message = f"lacks the item [{last}]" if isinstance(last, int) else f"lacks the key {last!r}"
         else:
             where = field_path(loc)
             message = item["msg"].removeprefix("Value error, ")
@@ -135,6 +138,15 @@ def short_json(value: Any) -> str:
     if isinstance(value, float) and not math.isfinite(value):
         text = str(value)
     return text if len(text) <= 40 else text[:37] + "..."
+
+
+_MISSING = (
+    "missing",
+    "missing_argument",
+    "missing_keyword_only_argument",
+    "missing_positional_only_argument",
+)
+_UNKNOWN = ("extra_forbidden", "unexpected_keyword_argument")
 
 
 @functools.cache

@@ -8,9 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from chain_of_modality.errors import VariationError
+from chain_of_modality.jsonfile import STRICT, validate_document
 from chain_of_modality.sim.demonstrator import SKIN_TONES, Demonstrator, sample_demonstrator
 from chain_of_modality.synth.camera import CameraPose, Viewpoint, nominal_camera, sample_camera
-from chain_of_modality.tasks.base import decode_json
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,9 @@ class Look:
         person: the demonstrator's appearance and hand size.
         camera: the camera placement.
     """
+
+    # Read by pydantic when it validates a look, and passed on to the person and the camera.
+    __pydantic_config__ = STRICT
 
     person: Demonstrator
     camera: CameraPose
@@ -34,9 +38,9 @@ class Look:
         """Rebuild a look from :meth:`to_json` output.
 
         Raises:
-            VariationError: a field is missing or of the wrong type.
+            VariationError: a field is missing, unknown or of the wrong type; the message names it.
         """
-        return decode_json(cls, document, "look")
+        return validate_document(document, cls, VariationError, label="look")
 
 
 def default_look() -> Look:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from chain_of_modality.errors import UnknownTaskError, VariationError
+from chain_of_modality.jsonfile import STRICT, validate_document
 from chain_of_modality.plan import TaskPlan
 
 if TYPE_CHECKING:
@@ -39,6 +39,9 @@ class Variation:
     later stage rebuilds the very scene with :meth:`from_json`.
     """
 
+    # Read by pydantic when it validates a subclass, and passed on to the dataclasses inside it.
+    __pydantic_config__ = STRICT
+
     def to_json(self) -> dict[str, Any]:
         """Plain JSON types (tuples become lists)."""
         return _to_json(self)
@@ -48,9 +51,9 @@ class Variation:
         """Rebuild a variation from :meth:`to_json` output.
 
         Raises:
-            VariationError: a field is missing, unknown or of the wrong type.
+            VariationError: a field is missing, unknown or of the wrong type; the message names it.
         """
-        return decode_json(cls, document, cls.__name__)
+        return validate_document(document, cls, VariationError, label=cls.__name__)
 
 
 @dataclass(frozen=True)
@@ -224,59 +227,3 @@ def _to_json(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
-
-
-def decode_json(kind: Any, value: Any, where: str) -> Any:
-    """Rebuild a value of a type hint (dataclass, tuple, union, literal, number...) from plain JSON.
-
-    Args:
-        kind: the type, e.g. a frozen dataclass.
-        value: the JSON value.
-        where: the value's place, for error messages.
-
-    Raises:
-        VariationError: the value does not fit the type; the message names the field.
-    """
-    origin = typing.get_origin(kind)
-    if dataclasses.is_dataclass(kind):
-        if not isinstance(value, Mapping):
-            raise VariationError(f"{where}: expected an object, got {value!r}")
-        hints = typing.get_type_hints(kind)
-        names = {f.name for f in dataclasses.fields(kind)}
-        unknown = sorted(set(value) - names)
-        if unknown:
-            raise VariationError(f"{where}: unknown field {unknown[0]!r}")
-        missing = sorted(n for n in names if n not in value and _required(kind, n))
-        if missing:
-            raise VariationError(f"{where}: missing field {missing[0]!r}")
-        return kind(**{n: decode_json(hints[n], value[n], f"{where}.{n}") for n in names if n in value})
-    if origin is tuple:
-        args = typing.get_args(kind)
-        if not isinstance(value, list):
-            raise VariationError(f"{where}: expected a list, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(decode_json(args[0], item, f"{where}[{i}]") for i, item in enumerate(value))
-        if len(args) != len(value):
-            raise VariationError(f"{where}: expected {len(args)} values, got {len(value)}")
-        return tuple(
-            decode_json(a, item, f"{where}[{i}]") for i, (a, item) in enumerate(zip(args, value, strict=True))
-        )
-    if origin in (typing.Union, types.UnionType):
-        args = typing.get_args(kind)
-        if value is None and type(None) in args:
-            return None
-        return decode_json(next(a for a in args if a is not type(None)), value, where)
-    if origin is typing.Literal:
-        if value not in typing.get_args(kind):
-            raise VariationError(f"{where}: {value!r} is not one of {typing.get_args(kind)}")
-        return value
-    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
-    if kind in (int, str, bool) and type(value) is kind:
-        return value
-    raise VariationError(f"{where}: expected {getattr(kind, '__name__', kind)}, got {value!r}")
-
-
-def _required(kind: type, name: str) -> bool:
-    spec = next(f for f in dataclasses.fields(kind) if f.name == name)
-    return spec.default is dataclasses.MISSING and spec.default_factory is dataclasses.MISSING
