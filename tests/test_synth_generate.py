@@ -13,7 +13,7 @@ from chain_of_modality.plan import load_plan
 from chain_of_modality.signals import audio_force, detect_force_events, emg_force
 from chain_of_modality.sim.performance import force_event_count, time_scaled
 from chain_of_modality.synth.emg import MYO_RATE
-from chain_of_modality.synth.generate import _STREAMS, SynthOptions, generate_demo, sense
+from chain_of_modality.synth.generate import _STREAMS, SynthOptions, generate_demo, load_synth, sense
 from chain_of_modality.tasks import TASKS, get_task
 
 SMALL = (160, 120)
@@ -46,8 +46,9 @@ def test_a_synthetic_demo_is_a_complete_usable_demo_folder(bottle_demo):
         assert {"bottle", "cap"} <= set(demo.masks.names)
         last_twist = max(step.end for step in load_plan(bottle_demo / "plan.json").steps)
         assert last_twist < demo.duration
-    synth = json.loads((bottle_demo / "synth.json").read_text())
-    assert synth["task"] == "open_bottle" and synth["seed"] == 7 and synth["variation"]["twists"] == 2
+    synth = load_synth(bottle_demo / "synth.json")
+    assert synth.task == "open_bottle" and synth.seed == 7 and synth.variation["twists"] == 2
+    assert get_task(synth.task).variation_from_json(synth.variation).twists == 2
 
 
 def test_the_ground_truth_plan_repeats_the_twist_cycle(bottle_demo):

@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from chain_of_modality._atomic import write_text_atomic
+from chain_of_modality.demo.manifest import SYNTH_FILE
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import TaskPlan, save_plan
+from chain_of_modality.synth.generate import load_synth
 from chain_of_modality.tasks import Task, Variation, get_task
 from chain_of_modality.trials import ExecutionReport, FindModel, TrialResult, execute
-
-SYNTH_FILE = "synth.json"
 
 
 class NoTaskError(ChainOfModalityError):
@@ -81,16 +81,17 @@ def demo_task(demo: Path, task: str | None) -> tuple[Task, Variation | None]:
 
     Raises:
         NoTaskError: no ``--task`` and no ``synth.json``.
+        DemoFormatError: the ``synth.json`` is not a synth record.
     """
     synth = demo / SYNTH_FILE
-    provenance = json.loads(synth.read_text(encoding="utf-8")) if synth.is_file() else None
+    provenance = load_synth(synth) if synth.is_file() else None
     if task is None:
         if provenance is None:
             raise NoTaskError(f"{demo} has no {SYNTH_FILE}: name the scene to run in with --task")
-        task = str(provenance.get("task"))
+        task = provenance.task
     chosen = get_task(task)
-    if provenance is not None and provenance.get("task") == chosen.name:
-        return chosen, chosen.variation_from_json(provenance["variation"])
+    if provenance is not None and provenance.task == chosen.name:
+        return chosen, chosen.variation_from_json(provenance.variation)
     return chosen, None
 
 

@@ -15,19 +15,22 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from pydantic import BaseModel
 
 from chain_of_modality.demo.emg import EmgRecording
 from chain_of_modality.demo.folder import DemoParts, save_demo
 from chain_of_modality.demo.manifest import CameraIntrinsics
-from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.errors import ChainOfModalityError, DemoFormatError
+from chain_of_modality.jsonfile import STRICT, load_json
 from chain_of_modality.media.audio import AudioRecording
+from chain_of_modality.media.files import file_label
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.signals.force import emg_full_scale
 from chain_of_modality.sim.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
 from chain_of_modality.synth import GENERATOR_VERSION
 from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
 from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
-from chain_of_modality.synth.look import sample_look
+from chain_of_modality.synth.look import Look, sample_look
 from chain_of_modality.synth.render import render_performance
 from chain_of_modality.tasks import get_task
 
@@ -39,6 +42,7 @@ _CALIBRATION_SQUEEZE_S = 3.0
 _CALIBRATION_REST_S = 2.0
 # Independent random streams per concern, so that e.g. a new sensor model does not change the scene.
 _STREAMS = ("variation", "look", "performance", "tracker", "emg", "audio")
+_SYNTH_FIX = "regenerate the demo with `com synth`"
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,47 @@ class SynthOptions:
             raise ChainOfModalityError(
                 f"force modality must be 'emg' or 'audio', not {self.force_modality!r}"
             )
+
+
+class SynthRecord(BaseModel):
+    """The validated content of a synthetic demo's ``synth.json``: how :func:`generate_demo` made it.
+
+    Attributes:
+        task: the task's registry name.
+        seed: the seed of every random choice.
+        generator_version: ``GENERATOR_VERSION`` of the generator that wrote the demo.
+        fps: video frame rate [Hz].
+        noise: sensor noise level.
+        force_modality: the force sensor the demo records.
+        duration_scale: the person's tempo factor.
+        overrides: the variation values the user fixed.
+        variation: the task's variation (``Task.variation_from_json`` rebuilds it).
+        look: the person and the camera.
+    """
+
+    model_config = STRICT
+
+    task: str
+    seed: int
+    generator_version: str
+    fps: float
+    noise: str
+    force_modality: Literal["emg", "audio"]
+    duration_scale: float
+    overrides: dict[str, Any]
+    variation: dict[str, Any]
+    look: Look
+
+
+def load_synth(path: str | Path) -> SynthRecord:
+    """Read and validate a ``synth.json`` file.
+
+    Raises:
+        DemoFormatError: the file is missing, not JSON, or not a synth record; one line naming the
+            file and the field.
+    """
+    path = Path(path)
+    return load_json(path, SynthRecord, DemoFormatError, label=file_label(path), fix=_SYNTH_FIX)
 
 
 def generate_demo(
