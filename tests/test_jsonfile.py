@@ -104,7 +104,10 @@ def test_a_malformed_hands_json_names_the_file_and_the_frame_field(tmp_path):
     with one_line(DemoFormatError, r"hands.json: frames\[1\].hands.left.hand_size: .* \(got null\)"):
         load_hands_json(path)
     write_hands(path, lambda d: d.__setitem__("format_version", 2))
-    with one_line(DemoFormatError, r"hands.json: format_version: is 2, this version reads 1; recompute it"):
+    with one_line(
+        DemoFormatError,
+        r"hands.json: format_version: 2 is newer than this chain-of-modality reads \(1\)",
+    ):
         load_hands_json(path)
 
 
@@ -132,7 +135,7 @@ def test_a_malformed_plan_json_names_the_file_and_the_step_field(tmp_path):
     with one_line(PlanParseError, rf"^{path}: steps\[0\]: Grasp needs 'force'"):
         load_plan(path)
     write_plan(path, lambda d: d.__setitem__("version", 2))
-    with one_line(PlanParseError, rf"^{path}: version: plan format version 2 is not 1"):
+    with one_line(PlanParseError, rf"^{path}: version: 2 is newer than this chain-of-modality reads \(1\)"):
         load_plan(path)
     write_plan(path, lambda d: d.__setitem__("step", []))
     with one_line(PlanParseError, rf"^{path}: unknown key 'step'"):

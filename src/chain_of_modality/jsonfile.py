@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, TypeVar
 
-from pydantic import ConfigDict, TypeAdapter, ValidationError
+from pydantic import AfterValidator, ConfigDict, TypeAdapter, ValidationError
 
 from chain_of_modality.errors import ChainOfModalityError
 
@@ -21,6 +21,22 @@ T = TypeVar("T")
 
 STRICT = ConfigDict(frozen=True, extra="forbid", strict=True)
 """Frozen, no unknown keys, no silent type coercion ("30" is not a number)."""
+
+
+def known_version(expected: int) -> AfterValidator:
+    """A check of a file's format version: this chain-of-modality reads ``expected`` only.
+
+    Use as ``version: Annotated[int, known_version(1)] = 1``.
+    """
+
+    def check(version: int) -> int:
+        if version > expected:
+            raise ValueError(f"{version} is newer than this chain-of-modality reads ({expected}); upgrade it")
+        if version != expected:
+            raise ValueError(f"{version} is no known version (this chain-of-modality reads {expected})")
+        return version
+
+    return AfterValidator(check)
 
 
 def load_json(

@@ -30,12 +30,12 @@ from __future__ import annotations
 
 import difflib
 from pathlib import Path, PurePosixPath
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field, field_validator, model_validator
 
 from chain_of_modality.errors import DemoFormatError
-from chain_of_modality.jsonfile import STRICT, parse_json
+from chain_of_modality.jsonfile import STRICT, known_version, parse_json
 from chain_of_modality.media.files import file_label, require_file
 
 FORMAT_NAME = "chain-of-modality-demo"
@@ -119,7 +119,7 @@ class DemoManifest(_Strict):
     """The validated content of ``demo.json`` (see the module docstring for the layout)."""
 
     format: Literal["chain-of-modality-demo"] = FORMAT_NAME
-    version: int = FORMAT_VERSION
+    version: Annotated[int, known_version(FORMAT_VERSION)] = FORMAT_VERSION
     fps: float = Field(gt=0, allow_inf_nan=False)
     n_frames: int = Field(ge=1)
     width: int = Field(ge=1)
@@ -132,17 +132,6 @@ class DemoManifest(_Strict):
     armband: Arm | None = None
     mirrored: bool = False
     notes: str = ""
-
-    @field_validator("version")
-    @classmethod
-    def _known_version(cls, version: int) -> int:
-        if version != FORMAT_VERSION:
-            if version > FORMAT_VERSION:
-                raise ValueError(
-                    f"{version} is newer than this chain-of-modality reads ({FORMAT_VERSION}); upgrade it"
-                )
-            raise ValueError(f"{version} is no known version (this chain-of-modality reads {FORMAT_VERSION})")
-        return version
 
     @field_validator("modalities")
     @classmethod

@@ -9,11 +9,11 @@ from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, field_validator, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import DemoFormatError, SignalError
-from chain_of_modality.jsonfile import STRICT, load_json, validate_document
+from chain_of_modality.jsonfile import STRICT, known_version, load_json, validate_document
 
 HANDS = ("left", "right")
 TIPS = ("thumb_tip", "middle_tip")
@@ -362,19 +362,12 @@ class _HandsDocument(BaseModel):
 
     model_config = STRICT
 
-    format_version: int = HANDS_JSON_VERSION
+    format_version: Annotated[int, known_version(HANDS_JSON_VERSION)] = HANDS_JSON_VERSION
     fps: float = Field(gt=0.0, allow_inf_nan=False)
     width: int = Field(gt=0)
     height: int = Field(gt=0)
     source: str
     frames: list[_Frame]
-
-    @field_validator("format_version")
-    @classmethod
-    def _known_version(cls, version: int) -> int:
-        if version != HANDS_JSON_VERSION:
-            raise ValueError(f"is {version!r}, this version reads {HANDS_JSON_VERSION}")
-        return version
 
     @model_validator(mode="after")
     def _increasing(self) -> _HandsDocument:

@@ -14,13 +14,12 @@ from pydantic import (
     ConfigDict,
     StrictInt,
     ValidationError,
-    field_validator,
     model_validator,
 )
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import PlanParseError
-from chain_of_modality.jsonfile import load_json, validate_document
+from chain_of_modality.jsonfile import known_version, load_json, validate_document
 from chain_of_modality.plan.skills import (
     ANGLE_RANGE,
     ARMS,
@@ -176,15 +175,8 @@ class _PlanDocument(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     format: Literal["chain-of-modality-plan"] = PLAN_FORMAT
-    version: StrictInt = PLAN_VERSION
+    version: Annotated[StrictInt, known_version(PLAN_VERSION)] = PLAN_VERSION
     steps: tuple[Step, ...]
-
-    @field_validator("version")
-    @classmethod
-    def _known_version(cls, version: int) -> int:
-        if version != PLAN_VERSION:
-            raise ValueError(f"plan format version {version!r} is not {PLAN_VERSION}")
-        return version
 
 
 def load_plan(path: str | Path) -> TaskPlan:
