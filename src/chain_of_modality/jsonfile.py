@@ -1,8 +1,8 @@
 """JSON files read against pydantic models, with one one-line error that names the file and the field.
 
-Every JSON file the project reads (``hands.json``, ``demo.json``, ``plan.json``, ``synth.json``, the
-bench records) goes through :func:`load_json` or :func:`parse_json`; each reader keeps its own
-error class and adds its own fix. A problem reads ``label: field.path[3]: what is wrong (got value)``.
+``hands.json``, ``demo.json``, ``plan.json``, ``synth.json`` and the bench records are read through
+:func:`load_json`, :func:`parse_json` or :func:`validate_document`; each reader keeps its own error
+class and adds its own fix. A problem reads ``label: field.path[3]: what is wrong (got value)``.
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ def parse_json(
     try:
         return _adapter(kind).validate_json(text)
     except ValidationError as problem:
-        raise error(f"{label}: {describe(problem)}{_suffix(fix)}") from None
+        raise error(f"{label}: {_describe(problem)}{_suffix(fix)}") from None
 
 
 def validate_document(
@@ -119,7 +119,7 @@ def field_path(loc: tuple[int | str, ...]) -> str:
     return path
 
 
-def describe(error: ValidationError) -> str:
+def _describe(error: ValidationError) -> str:
     """Pydantic's errors as one line: ``fps: Input should be greater than 0 (got -3)``.
 
     A missing or unknown key is reported at the object that lacks or has it
@@ -140,12 +140,12 @@ def describe(error: ValidationError) -> str:
             value = item.get("input")
             # Our own validators' messages already quote the value.
             if kind != "value_error" and not isinstance(value, dict):
-                message += f" (got {short_json(value)})"
+                message += f" (got {_short_json(value)})"
         parts.append(f"{where}: {message}" if where else message)
     return "; ".join(parts)
 
 
-def short_json(value: Any) -> str:
+def _short_json(value: Any) -> str:
     """Short JSON rendering of a bad value for an error message."""
     try:
         text = json.dumps(value)
