@@ -27,6 +27,7 @@ SOURCE = Path(chain_of_modality.__file__).parent
 LAYERS: tuple[str, ...] = (
     "errors",
     "_atomic",
+    "jsonfile",
     "tiers",
     "media",
     "signals",

@@ -3,9 +3,10 @@
 The package is built in layers; a module imports only from its own package and from layers below it
 (``tests/test_architecture.py`` checks this, and that no import cycle exists):
 
-1. core: ``errors``, ``_atomic`` (atomic file writes), ``tiers`` (force tiers), ``media`` (video and
-   audio files), ``signals`` (force from EMG or sound, force events), ``plan`` (skills, plans, parsing of
-   model replies, metrics), ``vlm`` (model clients and their cache);
+1. core: ``errors``, ``_atomic`` (atomic file writes), ``jsonfile`` (JSON files read against pydantic
+   models), ``tiers`` (force tiers), ``media`` (video and audio files), ``signals`` (force from EMG or
+   sound, force events), ``plan`` (skills, plans, parsing of model replies, metrics), ``vlm`` (model
+   clients and their cache);
 2. sensors: ``hands`` (fingertip tracks, MediaPipe), then ``demo`` (the demo folder);
 3. simulator: ``sim`` (the table scene, assets, offscreen rendering, the demonstrator's body and script);
 4. world: ``robot`` (skill API, embodiments, the MuJoCo backend), then ``tasks`` (one module a task), then
