@@ -1,6 +1,6 @@
 """Plan metrics (paper, section IV): per-step matching, exact accuracy, similarity, and a score report.
 
-Step matching (DESIGN.md), field by field; a difference in any field makes the steps differ:
+Step matching, field by field; a difference in any field makes the steps differ:
 
 - ``skill``, ``arm`` and ``direction`` must be equal.
 - ``object`` and ``target`` are both compared, each through the task's aliases
@@ -42,6 +42,7 @@ from typing import Any, Literal, TypeVar
 
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan.aliases import AliasTable, alias_table
+from chain_of_modality.plan.parse import parse_plan
 from chain_of_modality.plan.schema import Step, TaskPlan, load_plan
 from chain_of_modality.plan.skills import SKILLS_BY_NAME
 from chain_of_modality.tiers import force_tier
@@ -298,8 +299,6 @@ def score_files(plan_path: str | Path, truth_path: str | Path, aliases: Aliases 
     Raises:
         PlanParseError: a file is missing, unreadable, or not a plan; the message names the file.
     """
-    from chain_of_modality.plan.parse import parse_plan
-
     plan_path = Path(plan_path)
     truth = load_plan(truth_path)
     if plan_path.suffix.lower() == ".json":
