@@ -1,6 +1,6 @@
 """Plan metrics (paper, section IV): per-step matching, exact accuracy, similarity, and a score report.
 
-Step matching, field by field; a difference in any field makes the steps differ:
+Step matching (shared with the compiler), field by field; a difference in any field makes the steps differ:
 
 - ``skill``, ``arm`` and ``direction`` must be equal.
 - ``object`` and ``target`` are both compared, each through the task's aliases

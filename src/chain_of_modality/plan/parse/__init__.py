@@ -1,10 +1,11 @@
 """Tolerant reading of model replies into a `TaskPlan`, saying what it repaired; errors name the line.
 
-This is the one lenient spot of the package: a model's reply is read as kindly as it can be
-without guessing, every liberty taken is listed in :attr:`ParseResult.repairs`, and what
-cannot be understood raises :class:`~chain_of_modality.errors.PlanParseError` with the line and
-the reason, e.g. ``line 3 'Twist(arm=right, angle=180)': Twist needs 'direction' (clockwise or
-counterclockwise)``, precise enough to be sent back to the model. A step is never dropped silently.
+This is the one lenient spot of the package (all else is strict): a model's reply is read as
+kindly as it can be without guessing, every liberty taken is listed in
+:attr:`ParseResult.repairs`, and what cannot be understood raises
+:class:`~chain_of_modality.errors.PlanParseError` with the line and the reason, e.g. ``line 3
+'Twist(arm=right, angle=180)': Twist needs 'direction' (clockwise or counterclockwise)``, precise
+enough to be sent back to the model. A step is never dropped silently.
 
 Forms of a step:
 
