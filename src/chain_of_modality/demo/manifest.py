@@ -38,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from chain_of_modality.errors import DemoFormatError
 from chain_of_modality.media.files import file_label, require_file
+from chain_of_modality.plan.skills import Arm
 
 FORMAT_NAME = "chain-of-modality-demo"
 FORMAT_VERSION = 1
@@ -53,7 +54,6 @@ SYNTH_FILE = "synth.json"
 
 Modality = Literal["image", "force", "hand"]
 ForceSource = Literal["emg", "audio"]
-Arm = Literal["left", "right"]
 
 MODALITIES: tuple[Modality, ...] = ("image", "force", "hand")
 

@@ -13,8 +13,9 @@ import numpy as np
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import DemoFormatError, SignalError
+from chain_of_modality.plan.skills import ARMS
 
-HANDS = ("left", "right")
+HANDS = ARMS
 TIPS = ("thumb_tip", "middle_tip")
 
 HANDS_JSON_VERSION = 1

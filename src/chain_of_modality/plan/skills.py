@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
-ARMS = ("left", "right")
-TWIST_DIRECTIONS = ("clockwise", "counterclockwise")
+Arm = Literal["left", "right"]
+"""An arm of the robot, and the hand of the person in the demonstration that it stands for."""
+TwistDirection = Literal["clockwise", "counterclockwise"]
+"""Which way a ``Twist`` turns, seen from above."""
+
+ARMS: tuple[Arm, ...] = get_args(Arm)
+TWIST_DIRECTIONS: tuple[TwistDirection, ...] = get_args(TwistDirection)
 MOTION_DIRECTIONS = ("left", "right", "forward", "backward", "up", "down")
 FORCE_RANGE = (0.0, 100.0)
 ANGLE_RANGE = (0.0, 1080.0)

@@ -24,12 +24,12 @@ from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 from chain_of_modality.plan.schema import TaskPlan
+from chain_of_modality.plan.skills import Arm
 from chain_of_modality.signals.events import ForceEvent, Tier
 from chain_of_modality.signals.force import ForceKind
 
 HandAction = Literal["grasp", "release", "twist", "press", "hit", "wipe", "push", "move"]
 HAND_ACTIONS: tuple[HandAction, ...] = ("grasp", "release", "twist", "press", "hit", "wipe", "push", "move")
-Arm = Literal["left", "right"]
 
 STAGE_HEADINGS: dict[str, str] = {
     "force": "Force analysis",

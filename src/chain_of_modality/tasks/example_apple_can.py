@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.skills import TWIST_DIRECTIONS
+from chain_of_modality.plan.skills import TWIST_DIRECTIONS, Arm, TwistDirection
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -77,11 +76,11 @@ class AppleCanVariation(Variation):
     can_xy: tuple[float, float]
     apple_rgba: tuple[float, float, float, float]
     label_rgba: tuple[float, float, float, float]
-    press_arm: Literal["left", "right"]
+    press_arm: Arm
     apple_force: float
     grip_force: float
     can_force: float
-    direction: Literal["clockwise", "counterclockwise"]
+    direction: TwistDirection
     angle: float
     distractors: tuple[Distractor, ...] = ()
 
@@ -107,7 +106,7 @@ def sample_variation(rng: np.random.Generator) -> AppleCanVariation:
         apple_force=force_in_tier(rng, "light" if rng.random() < 0.5 else "medium"),
         grip_force=force_in_tier(rng, "firm"),
         can_force=force_in_tier(rng, "firm" if rng.random() < 0.5 else "medium"),
-        direction=TWIST_DIRECTIONS[int(rng.integers(2))],  # type: ignore[arg-type]
+        direction=TWIST_DIRECTIONS[int(rng.integers(2))],
         angle=float(rng.choice([60, 90, 120])),
         distractors=scene.sample_distractors(rng, [(apple[0], apple[1], 0.1), (can[0], can[1], 0.1)]),
     )

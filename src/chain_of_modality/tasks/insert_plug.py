@@ -51,13 +51,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Literal
 
 import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.plan.skills import ARMS, Arm
 from chain_of_modality.robot.insert import INSERT_NEWTONS_PER_UNIT
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
@@ -154,7 +153,7 @@ class InsertPlugVariation(Variation):
         distractors: task-irrelevant objects.
     """
 
-    arm: Literal["left", "right"]
+    arm: Arm
     grasp_force: float
     push_force: float
     firm_force: float

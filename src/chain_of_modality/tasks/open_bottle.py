@@ -56,7 +56,7 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.plan.skills import ARMS, Arm
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -199,7 +199,7 @@ class OpenBottleVariation(Variation):
     twist_angle: float
     hold_force: float
     cap_force: float
-    holding_arm: Literal["left", "right"]
+    holding_arm: Arm
     x: float
     y: float
     distractors: tuple[Distractor, ...] = ()

@@ -30,13 +30,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.plan.skills import ARMS, Arm
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -92,7 +91,7 @@ class PlayDrumVariation(Variation):
     """
 
     beat: str
-    arms: tuple[Literal["left", "right"], ...]
+    arms: tuple[Arm, ...]
     forces: tuple[float, ...]
     interval: float
     radius: float

@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
+from chain_of_modality.plan.skills import Arm
 from chain_of_modality.robot.contact import PRESS_NEWTONS
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
@@ -92,7 +92,7 @@ class PressCubeVariation(Variation):
 
     cubes: tuple[str, ...]
     forces: tuple[float, ...]
-    arms: tuple[Literal["left", "right"], ...]
+    arms: tuple[Arm, ...]
     positions: tuple[tuple[float, float], ...]
     distractors: tuple[Distractor, ...] = ()
 

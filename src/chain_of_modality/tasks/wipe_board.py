@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
-from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.plan.skills import ARMS, Arm
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -129,7 +129,7 @@ class WipeBoardVariation(Variation):
     board_xy: tuple[float, float]
     eraser_xy: tuple[float, float]
     marker_xy: tuple[float, float]
-    arm: Literal["left", "right"]
+    arm: Arm
     grasp_force: float
     wipe_forces: tuple[float, ...]
     passes: int
