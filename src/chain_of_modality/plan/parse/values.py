@@ -8,7 +8,7 @@ from typing import Any
 
 from chain_of_modality.plan.aliases import NAME_PATTERN, normalise_name
 from chain_of_modality.plan.parse.text import unquote
-from chain_of_modality.plan.skills import Param
+from chain_of_modality.plan.skills import ARMS, Param
 from chain_of_modality.tiers import TIER_FORCE, force_tier
 
 NUMBER = r"\d+(?:\.\d+)?"
@@ -42,7 +42,7 @@ _MOTION_WORDS = {
     **dict.fromkeys(("up", "upward", "upwards"), "up"),
     **dict.fromkeys(("down", "downward", "downwards"), "down"),
 }
-_ARM_WORDS = {"left": "left", "l": "left", "right": "right", "r": "right"}
+_ARM_WORDS = {word: arm for arm in ARMS for word in (arm, arm[0])}  # "right", "r"
 _ARM_FILLERS = frozenset({"hand", "arm", "gripper", "side", "the"})
 _TURN_COUNTS = {"a": 1.0, "one": 1.0, "full": 1.0, "two": 2.0, "three": 3.0, "half": 0.5, "quarter": 0.25}
 _ABSENT = frozenset({"none", "null", "nil", "n/a", "-"})
