@@ -14,8 +14,9 @@ from pydantic import BaseModel, Field, model_validator
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import DemoFormatError, SignalError
 from chain_of_modality.jsonfile import STRICT, known_version, load_json, validate_document
+from chain_of_modality.plan.skills import ARMS
 
-HANDS = ("left", "right")
+HANDS = ARMS
 TIPS = ("thumb_tip", "middle_tip")
 
 HANDS_JSON_VERSION = 1
