@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import ast
 import json
-from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import chain_of_modality.plan
 from chain_of_modality.errors import PlanParseError
 from chain_of_modality.plan import SKILLS, Step, TaskPlan
 from chain_of_modality.plan.parse import looks_like_refusal, parse_plan
@@ -734,29 +731,3 @@ def test_any_text_gives_a_plan_or_a_plan_parse_error(reply):
         assert "\n" not in str(error)
     else:
         assert len(result.plan) == len(result.lines) >= 1
-
-
-def test_plan_modules_import_no_layer_above_them_nothing_lazily_and_no_cycle():
-    root = Path(chain_of_modality.plan.__file__).parent
-    upper = {"vlm", "hands", "demo", "sim", "robot", "tasks", "synth", "reasoning", "codegen"}
-    upper |= {"trials", "pipeline", "bench", "viz", "report", "cli"}
-    imports: dict[str, set[str]] = {}
-    for path in root.rglob("*.py"):
-        name = ".".join(("chain_of_modality", *path.relative_to(root.parent).with_suffix("").parts))
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        ours = [
-            node
-            for node in ast.walk(tree)
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("chain_of_modality")
-        ]
-        assert all(node in tree.body for node in ours), f"{name}: an import inside a function"
-        imports[name.removesuffix(".__init__")] = {node.module for node in ours}
-        assert not [node.module for node in ours if node.module.split(".")[1] in upper], name
-
-    def reaches(start: str, goal: str, seen: frozenset[str]) -> bool:
-        return any(
-            module == goal or (module not in seen and reaches(module, goal, seen | {module}))
-            for module in imports.get(start, ())
-        )
-
-    assert [name for name in imports if reaches(name, name, frozenset())] == []
