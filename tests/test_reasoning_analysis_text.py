@@ -7,7 +7,6 @@ import pytest
 from chain_of_modality.plan import TaskPlan
 from chain_of_modality.reasoning import (
     Findings,
-    ForceFinding,
     HandFinding,
     ObjectFinding,
     render_plan,
@@ -22,7 +21,7 @@ from chain_of_modality.signals.events import ForceEvent
 FINDINGS = Findings(
     force_kind="emg",
     armband="right",
-    force=(ForceFinding(1.2, 2.4, 0.81, "medium", held=0.55),),
+    force=(ForceEvent(1.2, 2.4, 0.81, "medium", held=0.55),),
     hands=(
         HandFinding("left", "grasp", 0.5, 0.7),
         HandFinding("right", "grasp", 1.2, 1.4, event_index=0),
@@ -45,7 +44,7 @@ def test_the_force_analysis_lists_the_events_with_their_tiers():
         "1. 1.20-2.40 s: medium (held 0.55, peak 0.81)",
         "Force of the left arm does not show in this signal (no armband on it).",
     ]
-    sound = Findings("audio", force=(ForceFinding.of_event(ForceEvent(3.0, 3.1, 0.9, "firm")),))
+    sound = Findings("audio", force=(ForceEvent(3.0, 3.1, 0.9, "firm"),))
     assert render_stage("force", sound).splitlines()[1:] == [
         "1. 3.00-3.10 s: firm (peak 0.90)",
         "Sound comes from either hand: which hand made each event is not known yet.",

@@ -106,7 +106,7 @@ def test_deterministic(demos):
 def _trace(aperture, x):
     import numpy as np
 
-    from chain_of_modality.reasoning.builtin_hand import HandTrace
+    from chain_of_modality.reasoning.builtin.trace import HandTrace
 
     times = np.arange(len(aperture)) / 30.0
     centre = np.stack([np.asarray(x, float), np.full(len(x), 240.0)], axis=1)
@@ -114,13 +114,13 @@ def _trace(aperture, x):
 
 
 def test_a_grip_widening_while_carried_far_is_not_a_release():
-    from chain_of_modality.reasoning.builtin_hand import _opening
+    from chain_of_modality.reasoning.builtin.grips import opening
 
     n = 30
     widening = [25.0] * 10 + [25.0 + 1.8 * k for k in range(n - 10)]  # 25 -> 59 px: under 2.5 x
     carried = [600.0 - 15 * k for k in range(n)]  # 450 px/s across the view
-    assert _opening(_trace(widening, carried), 0.0, 1.0, 25.0) is None
-    assert _opening(_trace(widening, [600.0] * n), 0.0, 1.0, 25.0) is not None  # at rest: let go
+    assert opening(_trace(widening, carried), 0.0, 1.0, 25.0) is None
+    assert opening(_trace(widening, [600.0] * n), 0.0, 1.0, 25.0) is not None  # at rest: let go
 
 
 def test_a_grip_that_widens_only_once_carried_off_is_not_let_go():
@@ -128,20 +128,20 @@ def test_a_grip_that_widens_only_once_carried_off_is_not_let_go():
     grip line turning to the camera). Travel is measured from where it held on, not from the end."""
     import numpy as np
 
-    from chain_of_modality.reasoning.analysis_text import ForceFinding
-    from chain_of_modality.reasoning.builtin_hand import _read_event
+    from chain_of_modality.reasoning.builtin.grips import read_event
+    from chain_of_modality.signals import ForceEvent
 
     times = np.arange(60) / 30.0
     aperture = np.where(times < 0.5, 40.0, np.clip(30.0 + 90.0 * (times - 1.2), 30.0, 57.0))
     leaving = 500.0 - 450.0 * np.clip(times - 1.0, 0.0, None)  # off at 450 px/s from 1 s
-    event = ForceFinding(0.5, 1.2, 0.3, "light", 0.25)
-    assert not _read_event(_trace(aperture, leaving), event).opens
-    assert _read_event(_trace(aperture, np.full(60, 500.0)), event).opens  # at rest: let go
+    event = ForceEvent(0.5, 1.2, 0.3, "light", 0.25)
+    assert not read_event(_trace(aperture, leaving), event).opens
+    assert read_event(_trace(aperture, np.full(60, 500.0)), event).opens  # at rest: let go
 
 
 def test_an_open_hand_turn_winds_back_the_last_twist_or_is_dropped():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin_hand import _wind_back
+    from chain_of_modality.reasoning.builtin.twists import wind_back
 
     actions = [
         HandFinding("right", "twist", 0.0, 1.0, None, "clockwise", 60.0),  # nothing to undo yet
@@ -150,29 +150,30 @@ def test_an_open_hand_turn_winds_back_the_last_twist_or_is_dropped():
         HandFinding("right", "release", 2.0, 2.3, 0),
         HandFinding("right", "twist", 2.3, 3.0, None, "counterclockwise", 130.0),  # read foreshortened
     ]
-    kept = _wind_back(actions)
+    kept = wind_back(actions)
     assert [a.action for a in kept] == ["grasp", "twist", "release", "twist"]
     assert (kept[-1].direction, kept[-1].angle) == ("clockwise", 180.0)
 
 
 def test_a_grasp_let_go_with_nothing_done_is_a_press():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin_hand import _presses_of_idle_grips
+    from chain_of_modality.reasoning.builtin.grips import presses_of_idle_grips
 
     idle = [HandFinding("right", "grasp", 1.0, 1.3, 0), HandFinding("right", "release", 2.0, 2.3, 0)]
-    assert [(a.action, a.start, a.end) for a in _presses_of_idle_grips(idle)] == [("press", 1.0, 2.0)]
+    assert [(a.action, a.start, a.end) for a in presses_of_idle_grips(idle)] == [("press", 1.0, 2.0)]
     used = [
         HandFinding("right", "grasp", 1.0, 1.3, 0),
         HandFinding("right", "twist", 1.3, 2.0, 0, "counterclockwise", 90.0),
         HandFinding("right", "release", 2.0, 2.3, 0),
     ]
-    assert _presses_of_idle_grips(used) == used
+    assert presses_of_idle_grips(used) == used
 
 
 def test_a_narrow_grip_that_wanders_presses_one_that_stays_braces():
     import numpy as np
 
-    from chain_of_modality.reasoning.builtin_hand import HandTrace, _braces_from_motion
+    from chain_of_modality.reasoning.builtin.strokes import braces_from_motion
+    from chain_of_modality.reasoning.builtin.trace import HandTrace
 
     n = 150  # 5 s at 30 fps
     times = np.arange(n) / 30.0
@@ -185,8 +186,8 @@ def test_a_narrow_grip_that_wanders_presses_one_that_stays_braces():
     def trace(centre):
         return HandTrace("left", times, aperture, np.zeros(n), centre, 640)
 
-    assert [a.action for a in _braces_from_motion(trace(still))] == ["grasp"]
-    presses = _braces_from_motion(trace(dipping))
+    assert [a.action for a in braces_from_motion(trace(still))] == ["grasp"]
+    presses = braces_from_motion(trace(dipping))
     assert [a.action for a in presses] == ["press"]
     assert presses[0].start < 2.5 < presses[0].end
 
@@ -194,20 +195,21 @@ def test_a_narrow_grip_that_wanders_presses_one_that_stays_braces():
 def test_a_sound_by_a_resting_seen_hand_was_struck_by_the_unseen_one():
     import numpy as np
 
-    from chain_of_modality.reasoning.analysis_text import ForceFinding
-    from chain_of_modality.reasoning.builtin_hand import HandTrace, _strike
+    from chain_of_modality.reasoning.builtin.strokes import hit_of
+    from chain_of_modality.reasoning.builtin.trace import HandTrace
+    from chain_of_modality.signals import ForceEvent
 
     n = 60
     times = np.arange(n) / 30.0
     resting = HandTrace("left", times, np.full(n, 50.0), np.zeros(n), np.tile([200.0, 300.0], (n, 1)), 640)
     unseen = HandTrace("right", times, np.full(n, np.nan), np.full(n, np.nan), np.full((n, 2), np.nan), 640)
-    event = ForceFinding(1.0, 1.02, 0.8, "firm")
-    assert _strike({"left": resting, "right": unseen}, event, 0, False).arm == "right"
+    event = ForceEvent(1.0, 1.02, 0.8, "firm")
+    assert hit_of({"left": resting, "right": unseen}, event, 0, False).arm == "right"
 
 
 def test_a_release_followed_by_a_wipe_without_a_new_grasp_is_dropped():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin_hand import _kept_grips
+    from chain_of_modality.reasoning.builtin.grips import kept_grips
 
     actions = [
         HandFinding("right", "grasp", 1.0, 1.3, 0),
@@ -215,12 +217,12 @@ def test_a_release_followed_by_a_wipe_without_a_new_grasp_is_dropped():
         HandFinding("right", "wipe", 3.0, 4.0, 1, "right"),
         HandFinding("right", "release", 5.0, 5.3),
     ]
-    assert [a.action for a in _kept_grips(actions)] == ["grasp", "wipe", "release"]
+    assert [a.action for a in kept_grips(actions)] == ["grasp", "wipe", "release"]
 
 
 def test_a_grasp_to_twist_again_implies_the_unseen_wind_back():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin_hand import _wind_back
+    from chain_of_modality.reasoning.builtin.twists import wind_back
 
     cycle = [
         HandFinding("right", "grasp", 1.0, 1.3, 0),
@@ -231,19 +233,19 @@ def test_a_grasp_to_twist_again_implies_the_unseen_wind_back():
         HandFinding("right", "grasp", 3.0, 3.3, 1),
         HandFinding("right", "twist", 3.3, 4.0, 1, "counterclockwise", 120.0),
     ]
-    kept = _wind_back(cycle + again)
+    kept = wind_back(cycle + again)
     assert [a.action for a in kept] == ["grasp", "twist", "release", "twist", "grasp", "twist"]
     assert (kept[3].direction, kept[3].angle, kept[3].start, kept[3].end) == ("clockwise", 120.0, 2.3, 3.0)
     other_way = [
         HandFinding("right", "grasp", 3.0, 3.3, 1),
         HandFinding("right", "twist", 3.3, 4.0, 1, "clockwise", 120.0),
     ]
-    assert len(_wind_back(cycle + other_way)) == 5  # turning back while holding needs no wind-back
+    assert len(wind_back(cycle + other_way)) == 5  # turning back while holding needs no wind-back
 
 
 def test_a_ratcheting_hand_winds_back_after_its_last_twist_a_single_twist_may_stay_turned():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin_hand import _wind_back
+    from chain_of_modality.reasoning.builtin.twists import wind_back
 
     def cycle(k):
         start = 3.0 * k
@@ -254,10 +256,10 @@ def test_a_ratcheting_hand_winds_back_after_its_last_twist_a_single_twist_may_st
         ]
 
     back = HandFinding("right", "twist", 1.3, 1.9, None, "counterclockwise", 100.0)  # seen, sense unclear
-    kept = _wind_back(cycle(0) + [back] + cycle(1))
+    kept = wind_back(cycle(0) + [back] + cycle(1))
     assert [a.action for a in kept] == ["grasp", "twist", "release", "twist"] * 2
     assert (kept[-1].direction, kept[-1].angle, kept[-1].start) == ("clockwise", 120.0, 4.3)
-    assert [a.action for a in _wind_back(cycle(0))] == ["grasp", "twist", "release"]  # may stay turned
+    assert [a.action for a in wind_back(cycle(0))] == ["grasp", "twist", "release"]  # may stay turned
 
 
 def _turning_grip(pitch_deg, turn_deg, lift=0.0, start_deg=120.0, frames=40):
@@ -350,12 +352,13 @@ def test_a_twist_too_short_to_read_among_long_ones_reads_nan():
 
 
 def test_repeated_grasps_after_letting_go_share_their_median_tier():
-    from chain_of_modality.reasoning.analysis_text import Findings, ForceFinding, HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.analysis_text import Findings, HandFinding, ObjectFinding
     from chain_of_modality.reasoning.builtin import final_stage
+    from chain_of_modality.signals import ForceEvent
 
     levels = [0.55, 0.72, 0.6]  # medium, firm (noise), medium
     force = tuple(
-        ForceFinding(2.0 * i, 2.0 * i + 1, level, "firm" if level >= 0.67 else "medium", level)
+        ForceEvent(2.0 * i, 2.0 * i + 1, level, "firm" if level >= 0.67 else "medium", level)
         for i, level in enumerate(levels)
     )
     hands, objects = [], []
@@ -374,10 +377,11 @@ def test_repeated_grasps_after_letting_go_share_their_median_tier():
 def test_a_hand_that_grasps_again_what_it_let_go_regrasps_with_its_own_effort():
     """Grasp a plug lightly, carry it, loosen, grip it firmly to push it in: no release in the plan
     (the robot would drop the plug), and the firm grip is a new effort, not a repetition."""
-    from chain_of_modality.reasoning.analysis_text import Findings, ForceFinding, HandFinding, ObjectFinding
+    from chain_of_modality.reasoning.analysis_text import Findings, HandFinding, ObjectFinding
     from chain_of_modality.reasoning.builtin import final_stage
+    from chain_of_modality.signals import ForceEvent
 
-    force = (ForceFinding(1.0, 3.0, 0.2, "light", 0.15), ForceFinding(4.0, 6.0, 1.0, "firm", 0.9))
+    force = (ForceEvent(1.0, 3.0, 0.2, "light", 0.15), ForceEvent(4.0, 6.0, 1.0, "firm", 0.9))
     hands = (
         HandFinding("right", "grasp", 1.0, 1.3, 0),
         HandFinding("right", "move", 1.3, 3.0, 0),
@@ -400,7 +404,8 @@ def test_a_hand_that_grasps_again_what_it_let_go_regrasps_with_its_own_effort():
 def test_a_wandering_grip_that_ends_held_down_ends_with_a_press():
     import numpy as np
 
-    from chain_of_modality.reasoning.builtin_hand import HandTrace, _braces_from_motion
+    from chain_of_modality.reasoning.builtin.strokes import braces_from_motion
+    from chain_of_modality.reasoning.builtin.trace import HandTrace
 
     n = 150  # 5 s at 30 fps
     times = np.arange(n) / 30.0
@@ -410,7 +415,7 @@ def test_a_wandering_grip_that_ends_held_down_ends_with_a_press():
     centre[:, 0] += 100.0 * (times > 2.2)  # on to the next place
     centre[:, 1] += 40.0 * np.clip((times - 3.0) / 0.3, 0.0, 1.0)  # down, held until the grip ends
     trace = HandTrace("left", times, aperture, np.zeros(n), centre, 640)
-    presses = _braces_from_motion(trace)
+    presses = braces_from_motion(trace)
     assert [a.action for a in presses] == ["press", "press"]
     assert presses[1].start < 3.1 and presses[1].end > 4.0
     late = centre.copy()
@@ -418,12 +423,12 @@ def test_a_wandering_grip_that_ends_held_down_ends_with_a_press():
         (times - 4.2) / 0.1, 0.0, 1.0
     )
     # down only as the grip ends: not held long enough for a press
-    assert len(_braces_from_motion(HandTrace("left", times, aperture, np.zeros(n), late, 640))) == 1
+    assert len(braces_from_motion(HandTrace("left", times, aperture, np.zeros(n), late, 640))) == 1
 
 
 def test_a_grasp_names_what_its_carry_moves():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin import _carry_after
+    from chain_of_modality.reasoning.builtin.hands import carry_after
 
     hands = [
         HandFinding("right", "grasp", 1.0, 1.3, 0),
@@ -433,34 +438,34 @@ def test_a_grasp_names_what_its_carry_moves():
         HandFinding("right", "grasp", 4.0, 4.3, 2),
         HandFinding("right", "release", 5.0, 5.3, 2),
     ]
-    assert _carry_after(hands, 0) == 3.0  # the other hand's move is not this grip's carry
-    assert _carry_after(hands, 4) is None  # let go with nothing carried
+    assert carry_after(hands, 0) == 3.0  # the other hand's move is not this grip's carry
+    assert carry_after(hands, 4) is None  # let go with nothing carried
 
 
 def _reading(dx, dy):
     import numpy as np
 
-    from chain_of_modality.reasoning.builtin_hand import _EventReading
+    from chain_of_modality.reasoning.builtin.grips import EventReading
 
-    return _EventReading(False, False, np.array([dx, dy], float), 0.0, np.zeros(0, dtype=int), 0.0)
+    return EventReading(False, False, np.array([dx, dy], float), 0.0, np.zeros(0, dtype=int), 0.0)
 
 
 def test_wipe_strokes_reverse_with_one_effort_and_may_run_diagonally_on_screen():
-    from chain_of_modality.reasoning.builtin_hand import _stroke_events
+    from chain_of_modality.reasoning.builtin.strokes import stroke_events
 
     back_and_forth = [_reading(120, 5), _reading(-110, -4)]
-    assert _stroke_events(back_and_forth, [True, True], set(), [0.80, 0.70]) == {0, 1}
+    assert stroke_events(back_and_forth, [True, True], set(), [0.80, 0.70]) == {0, 1}
     # a light carry onto a box, then a firm push into the strip beside where it started: no wipe
-    assert _stroke_events(back_and_forth, [True, True], set(), [0.22, 0.85]) == set()
+    assert stroke_events(back_and_forth, [True, True], set(), [0.22, 0.85]) == set()
     seen_from_the_side = [_reading(62, 67), _reading(-62, -60)]  # a camera at the table's side
-    assert _stroke_events(seen_from_the_side, [True, True], set(), [0.5, 0.5]) == {0, 1}
+    assert stroke_events(seen_from_the_side, [True, True], set(), [0.5, 0.5]) == {0, 1}
     reaching_in_and_back = [_reading(20, 90), _reading(-20, -90)]
-    assert _stroke_events(reaching_in_and_back, [True, True], set(), [0.5, 0.5]) == set()
+    assert stroke_events(reaching_in_and_back, [True, True], set(), [0.5, 0.5]) == set()
 
 
 def test_repeated_turns_share_their_median_angle_a_single_one_keeps_its_own():
     from chain_of_modality.reasoning.analysis_text import HandFinding
-    from chain_of_modality.reasoning.builtin import _repeated_angles
+    from chain_of_modality.reasoning.builtin.plan import repeated_angles
 
     hands = [
         HandFinding("right", "twist", 0.0, 1.0, 0, "counterclockwise", 100.0),
@@ -468,55 +473,57 @@ def test_repeated_turns_share_their_median_angle_a_single_one_keeps_its_own():
         HandFinding("right", "twist", 4.0, 5.0, 2, "counterclockwise", 120.0),
         HandFinding("left", "twist", 6.0, 7.0, 3, "clockwise", 70.0),
     ]
-    assert _repeated_angles(hands) == {0: 120.0, 1: 120.0, 2: 120.0}
+    assert repeated_angles(hands) == {0: 120.0, 1: 120.0, 2: 120.0}
 
 
 def test_a_run_of_wipe_strokes_shares_the_tier_of_its_median_level():
-    from chain_of_modality.reasoning.analysis_text import Findings, ForceFinding, HandFinding
-    from chain_of_modality.reasoning.builtin import _stroke_forces
+    from chain_of_modality.reasoning.analysis_text import Findings, HandFinding
+    from chain_of_modality.reasoning.builtin.plan import stroke_forces
+    from chain_of_modality.signals import ForceEvent
 
     levels = [0.80, 0.62, 0.78]  # one firm stroke read medium
     force = tuple(
-        ForceFinding(2.0 * k, 2.0 * k + 1, level, "firm" if level >= 0.67 else "medium", level)
+        ForceEvent(2.0 * k, 2.0 * k + 1, level, "firm" if level >= 0.67 else "medium", level)
         for k, level in enumerate(levels)
     )
     hands = tuple(HandFinding("right", "wipe", 2.0 * k, 2.0 * k + 1, k, "right") for k in range(3))
     findings = Findings("emg", "right", force, hands)
-    assert set(_stroke_forces(findings, {}).values()) == {85.0}
+    assert set(stroke_forces(findings, {}).values()) == {85.0}
 
 
 def test_a_hand_that_ends_the_demo_open_let_go_a_last_flicker_did_not():
-    from chain_of_modality.reasoning.builtin_hand import _ends_open
+    from chain_of_modality.reasoning.builtin.grips import ends_open
 
     withdrawing = [_trace([25.0] * 30 + [70.0] * 15, [300.0 + 8 * k for k in range(45)])]
-    assert _ends_open(withdrawing[0], 0.0, 25.0) == pytest.approx(1.0)
+    assert ends_open(withdrawing[0], 0.0, 25.0) == pytest.approx(1.0)
     flicker = _trace([25.0] * 44 + [70.0], [300.0] * 45)
-    assert _ends_open(flicker, 0.0, 25.0) is None
+    assert ends_open(flicker, 0.0, 25.0) is None
     closed = _trace([25.0] * 45, [300.0] * 45)
-    assert _ends_open(closed, 0.0, 25.0) is None
+    assert ends_open(closed, 0.0, 25.0) is None
 
 
 def test_a_grip_the_tracker_loses_for_good_as_it_closes_holds_to_the_end():
     import numpy as np
 
-    from chain_of_modality.reasoning.builtin_hand import HandTrace, _braces_from_motion
+    from chain_of_modality.reasoning.builtin.strokes import braces_from_motion
+    from chain_of_modality.reasoning.builtin.trace import HandTrace
 
     n = 150
     times = np.arange(n) / 30.0
     aperture = np.where(times < 1.0, 80.0, np.where(times < 1.3, 20.0, np.nan))  # hidden behind the bottle
     centre = np.where(np.isfinite(aperture)[:, None], np.array([320.0, 240.0]), np.nan)
     hand = HandTrace("left", times, aperture, np.zeros(n), centre, 640)
-    grasps = _braces_from_motion(hand)
+    grasps = braces_from_motion(hand)
     assert [a.action for a in grasps] == ["grasp"] and 0.9 <= grasps[0].start <= 1.1
     lost_open = HandTrace("left", times, np.where(times < 1.3, 80.0, np.nan), np.zeros(n), centre, 640)
-    assert _braces_from_motion(lost_open) == []
+    assert braces_from_motion(lost_open) == []
 
 
 def test_a_turn_read_past_a_forearms_range_is_taken_as_its_range():
-    from chain_of_modality.reasoning.builtin_hand import _twist
+    from chain_of_modality.reasoning.builtin.twists import twist
 
-    assert _twist("right", 0.0, 1.0, 207.0, 0, False).angle == 180.0  # foreshortened in the view
-    assert _twist("right", 0.0, 1.0, -150.0, 0, False).angle == 150.0
+    assert twist("right", 0.0, 1.0, 207.0, 0, False).angle == 180.0  # foreshortened in the view
+    assert twist("right", 0.0, 1.0, -150.0, 0, False).angle == 150.0
 
 
 def _masked_demo(tmp_path, xs):

@@ -24,7 +24,7 @@ from chain_of_modality.codegen.validate import SAFE_BUILTINS, validate_program
 from chain_of_modality.errors import ChainOfModalityError, ProgramValidationError
 from chain_of_modality.plan.schema import TaskPlan
 from chain_of_modality.reasoning.analysis_text import STAGE_HEADINGS
-from chain_of_modality.reasoning.strategies import FINAL_STAGE
+from chain_of_modality.reasoning.result import FINAL_STAGE
 from chain_of_modality.robot.api import SKILL_NAMES
 from chain_of_modality.vlm.base import CallLog, VLMBackend
 from chain_of_modality.vlm.errors import ModelReplyUnusable

@@ -111,14 +111,14 @@ def hand_motion(tracks: HandTracks, side: str, *, smoothing_s: float = DEFAULT_S
         )
     h = hand_index(side)
     sigma_frames = smoothing_s * tracks.fps
-    tips = _smooth(tracks.points[:, h].reshape(tracks.n_frames, 4), sigma_frames).reshape(-1, 2, 2)
+    tips = smooth(tracks.points[:, h].reshape(tracks.n_frames, 4), sigma_frames).reshape(-1, 2, 2)
     thumb, middle = tips[:, 0], tips[:, 1]
     grip = middle - thumb
     aperture = np.hypot(grip[:, 0], grip[:, 1])
     if tracks.hand_size is None:
         ratio = np.full(tracks.n_frames, np.nan)
     else:
-        ratio = aperture / _smooth(tracks.hand_size[:, h, None], sigma_frames)[:, 0]
+        ratio = aperture / smooth(tracks.hand_size[:, h, None], sigma_frames)[:, 0]
     angle = _unwrapped_degrees(np.arctan2(-grip[:, 1], grip[:, 0]))  # -y: up on screen is positive
     centre = (thumb + middle) / 2
     velocity = np.stack([_gradient(centre[:, axis], tracks.times) for axis in range(2)], axis=1)
@@ -218,16 +218,21 @@ def _zigzag_turning_points(values: np.ndarray, threshold: float) -> list[int]:
     return turning
 
 
-def _smooth(values: np.ndarray, sigma_frames: float) -> np.ndarray:
-    """Gaussian-weighted local linear fit along axis 0 that skips NaN samples and keeps them NaN.
+def smooth(values: np.ndarray, sigma_frames: float, *, degree: int = 1) -> np.ndarray:
+    """Gaussian-weighted local fit along axis 0 that skips NaN samples and keeps them NaN.
 
-    A plain moving average pulls the ends of a track (and the frames beside a gap) towards
+    The one smoother of fingertip tracks. A plain moving average (``degree`` 0, the Gaussian-weighted
+    mean of the seen neighbours) pulls the ends of a track (and the frames beside a gap) towards
     their inner neighbours, which shortens measured rotations and speeds; a local linear fit
-    reproduces straight-line motion exactly up to the last frame.
+    (``degree`` 1) reproduces straight-line motion exactly up to the last frame. The built-in
+    reasoner's grip points are the mean (its thresholds were tuned on them); motion features are
+    the linear fit.
 
     Args:
         values: (n, k) samples.
         sigma_frames: standard deviation of the weights [frames]; below 0.5 returns a copy.
+        degree: 0 (weighted mean) or 1 (local linear fit; where a frame has too few seen
+            neighbours to fit a slope, the weighted mean).
 
     Returns:
         (n, k) smoothed samples.
@@ -255,7 +260,8 @@ def _smooth(values: np.ndarray, sigma_frames: float) -> np.ndarray:
         # Where a frame has too few neighbours to fit a slope, fall back to the weighted mean.
         sloped = determinant > 1e-9 * np.maximum(s0 * s2, 1e-300)
         level = np.divide(t0, s0, out=np.zeros_like(t0), where=s0 > 0)
-        np.divide(s2 * t0 - s1 * t1, determinant, out=level, where=sloped)
+        if degree:
+            np.divide(s2 * t0 - s1 * t1, determinant, out=level, where=sloped)
         out[mask, column] = level[mask]
     return out
 

@@ -8,7 +8,6 @@ example demonstration is bundled in ``reasoning/example/``.
 
 from chain_of_modality.reasoning.analysis_text import (
     Findings,
-    ForceFinding,
     HandFinding,
     ObjectFinding,
     render_plan,
@@ -16,7 +15,7 @@ from chain_of_modality.reasoning.analysis_text import (
     render_stage,
     split_sections,
 )
-from chain_of_modality.reasoning.analyze import BUILTIN, AnalysisResult, Preview, Reasoner, analyze, preview
+from chain_of_modality.reasoning.analyze import Preview, analyze, preview
 from chain_of_modality.reasoning.config import (
     CHAINS,
     FRAME_SELECTIONS,
@@ -28,6 +27,7 @@ from chain_of_modality.reasoning.config import (
     parse_modalities,
 )
 from chain_of_modality.reasoning.errors import MissingModalityError, ReasoningConfigError
+from chain_of_modality.reasoning.result import BUILTIN, AnalysisResult, Reasoner
 from chain_of_modality.reasoning.transcript import render_requests
 
 __all__ = [
@@ -40,7 +40,6 @@ __all__ = [
     "AnalysisConfig",
     "AnalysisResult",
     "Findings",
-    "ForceFinding",
     "HandFinding",
     "MissingModalityError",
     "ObjectFinding",

@@ -4,7 +4,7 @@ The example demonstration's expected analyses (``reasoning/example/``) and the b
 analyses are both rendered here, so that what the prompts teach and what the offline reasoner
 writes are the same text. The findings:
 
-- :class:`ForceFinding`: one period of applied force (a force event), with its peak and tier.
+- :class:`~chain_of_modality.signals.events.ForceEvent`: one period of applied force, with its peak and tier.
 - :class:`HandFinding`: one hand action (grasp, release, twist, press, hit, wipe, push, move) with
   its time span, the force event it happens in (if any), and its direction and angle.
 - :class:`ObjectFinding`: the object one hand action acts on (and the target it goes to).
@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 from chain_of_modality.plan.schema import TaskPlan
-from chain_of_modality.signals.events import ForceEvent, Tier
+from chain_of_modality.signals.events import ForceEvent
 from chain_of_modality.signals.force import ForceKind
 
 HandAction = Literal["grasp", "release", "twist", "press", "hit", "wipe", "push", "move"]
@@ -52,7 +52,6 @@ _HEADING = re.compile(
 )
 _HEADING_STAGES = {"force": "force", "hand": "hand", "image": "image", "final": "final"}
 _TIME_DECIMALS = 2
-_PEAK_DECIMALS = 2
 # What the fingertips show for each action (hand stage), and the verb the image stage uses.
 _HAND_EVIDENCE: dict[str, str] = {
     "grasp": "thumb and middle fingertip close on something",
@@ -74,45 +73,6 @@ _VERBS: dict[str, str] = {
     "push": "pushes",
     "move": "moves",
 }
-
-
-@dataclass(frozen=True)
-class ForceFinding:
-    """A period of applied force.
-
-    Attributes:
-        start: onset [s].
-        end: offset [s].
-        peak: peak force in [0, 1].
-        tier: ``light``, ``medium`` or ``firm``, by the force held through the event (EMG) or its
-            loudness (sound): light < 0.34 <= medium < 0.67 <= firm.
-        held: the force held in [0, 1] (below the peak where a grip's onset burst overshoots it);
-            None: the peak.
-    """
-
-    start: float
-    end: float
-    peak: float
-    tier: Tier
-    held: float | None = None
-
-    @classmethod
-    def of_event(cls, event: ForceEvent) -> ForceFinding:
-        """The finding of a detected force event."""
-        return cls(event.start, event.end, event.peak, event.tier, event.held)
-
-    @property
-    def level(self) -> float:
-        """The force that sets the tier: the level held, or the peak."""
-        return self.peak if self.held is None else self.held
-
-    @property
-    def strength(self) -> str:
-        """``medium (held 0.52, peak 0.81)``: the tier and the values it comes from."""
-        peak = f"peak {self.peak:.{_PEAK_DECIMALS}f}"
-        if self.held is None or round(self.held, _PEAK_DECIMALS) == round(self.peak, _PEAK_DECIMALS):
-            return f"{self.tier} ({peak})"
-        return f"{self.tier} (held {self.held:.{_PEAK_DECIMALS}f}, {peak})"
 
 
 @dataclass(frozen=True)
@@ -173,7 +133,7 @@ class Findings:
 
     force_kind: ForceKind
     armband: Arm | None = None
-    force: tuple[ForceFinding, ...] = ()
+    force: tuple[ForceEvent, ...] = ()
     hands: tuple[HandFinding, ...] = ()
     objects: tuple[ObjectFinding, ...] = ()
 
@@ -193,7 +153,7 @@ class Findings:
         return cls(
             force_kind=document["force_kind"],
             armband=document["armband"],
-            force=tuple(ForceFinding(**item) for item in document["force"]),
+            force=tuple(ForceEvent(**item) for item in document["force"]),
             hands=tuple(HandFinding(**item) for item in document["hands"]),
             objects=tuple(ObjectFinding(**item) for item in document["objects"]),
         )

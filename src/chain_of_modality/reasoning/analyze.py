@@ -8,72 +8,34 @@ same requests with stand-in replies, without a model, to read them or count thei
 
 ``backend`` may also be any object with an ``analyze(demo, config) -> AnalysisResult`` method (a
 :class:`Reasoner`); ``None`` or ``"builtin"`` is the offline built-in reasoner of
-``reasoning/builtin.py``, which renders its findings with the same text renderers as the example.
+``reasoning/builtin/``, which renders its findings with the same text renderers as the example.
 """
 
 from __future__ import annotations
 
 import types
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from dataclasses import dataclass
 
 from chain_of_modality.demo.folder import MultimodalDemo
-from chain_of_modality.plan.schema import TaskPlan
 from chain_of_modality.reasoning.analysis_text import render_plan, render_stage
+from chain_of_modality.reasoning.builtin import BuiltinReasoner
 from chain_of_modality.reasoning.config import AnalysisConfig
 from chain_of_modality.reasoning.errors import ReasoningConfigError
 from chain_of_modality.reasoning.example import load_example
 from chain_of_modality.reasoning.material import demo_material
 from chain_of_modality.reasoning.prompt import PromptBuilder
+from chain_of_modality.reasoning.result import BUILTIN, FINAL_STAGE, AnalysisResult, Reasoner
 from chain_of_modality.reasoning.strategies import (
-    FINAL_STAGE,
     ModelSession,
     Request,
     StandInSession,
     strategy_for,
 )
-from chain_of_modality.vlm.base import CallLog, UsageReport, VLMBackend
+from chain_of_modality.vlm.base import CallLog, VLMBackend
 from chain_of_modality.vlm.tokens import estimate_tokens
-
-BUILTIN = "builtin"
-"""The name of the offline built-in reasoner (``--vlm builtin``)."""
 
 STAND_IN_NOTE = "[stand-in for the model's {stage} reply: the example's expected one]"
 """First line of a preview's stand-in replies."""
-
-
-@dataclass(frozen=True)
-class AnalysisResult:
-    """What an analysis found.
-
-    Attributes:
-        plan: the plan of the demonstration.
-        stages: stage -> its text, in the order written: ``force``, ``hand``, ``image`` (those the
-            strategy analyses separately) and ``final`` (the reply the plan was read from).
-        usage: model calls, tokens and cache hits per stage (empty for the built-in reasoner).
-        prompt_tokens: estimated prompt tokens of every request sent, re-asks included.
-        repairs: what the plan parser repaired or ignored to read the plan.
-    """
-
-    plan: TaskPlan
-    stages: Mapping[str, str]
-    usage: UsageReport = field(default_factory=UsageReport)
-    prompt_tokens: int = 0
-    repairs: tuple[str, ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        """What ``com analyze --json`` prints: the plan's steps, the stages, calls, tokens and cache hits."""
-        total = self.usage.total
-        return {
-            "plan": self.plan.to_json()["steps"],
-            "stages": dict(self.stages),
-            "calls": total.calls,
-            "tokens_in": total.tokens_in,
-            "tokens_out": total.tokens_out,
-            "cache_hits": total.cache_hits,
-            "prompt_tokens": self.prompt_tokens,
-        }
 
 
 @dataclass(frozen=True)
@@ -89,14 +51,6 @@ class Preview:
     requests: tuple[Request, ...]
     prompt_tokens: int
     provider: str
-
-
-class Reasoner(Protocol):
-    """Anything that analyses a demonstration by itself (the built-in reasoner)."""
-
-    def analyze(self, demo: MultimodalDemo, config: AnalysisConfig) -> AnalysisResult:
-        """The analysis of ``demo`` under ``config``."""
-        ...
 
 
 def analyze(
@@ -124,7 +78,7 @@ def analyze(
     """
     config = config or AnalysisConfig()
     if backend is None or backend == BUILTIN:
-        return _builtin_reasoner().analyze(demo, config)
+        return BuiltinReasoner().analyze(demo, config)
     if isinstance(backend, VLMBackend):
         return _analyze_with_model(demo, backend, config)
     if callable(getattr(backend, "analyze", None)):
@@ -201,16 +155,3 @@ def _stand_ins(prompts: PromptBuilder) -> dict[str, str]:
 
 def _prompt_tokens(requests: list[Request] | tuple[Request, ...], provider: str) -> int:
     return sum(estimate_tokens(request.messages, provider=provider) for request in requests)
-
-
-def _builtin_reasoner() -> Reasoner:
-    """The built-in reasoner of ``reasoning/builtin.py``, which provides ``BuiltinReasoner``."""
-    try:
-        from chain_of_modality.reasoning.builtin import BuiltinReasoner
-    except ModuleNotFoundError as error:
-        if error.name != "chain_of_modality.reasoning.builtin":
-            raise
-        raise ReasoningConfigError(
-            "the built-in reasoner is not in this installation: choose a model, e.g. --vlm openai:gpt-4o"
-        ) from None
-    return BuiltinReasoner()

@@ -41,7 +41,6 @@ import numpy as np
 
 from chain_of_modality.hands.features import ApertureChange, HandMotion, aperture_changes, hand_motion
 from chain_of_modality.hands.tracks import HANDS, HandTracks
-from chain_of_modality.reasoning.analysis_text import ForceFinding
 from chain_of_modality.reasoning.config import FrameSelection
 from chain_of_modality.signals.events import ForceEvent
 from chain_of_modality.signals.force import ForceSignal
@@ -370,10 +369,7 @@ def hints_text(
 
 def _force_hints(events: Sequence[ForceEvent]) -> str:
     lines = ["Detected force events (signal tools; they can miss or merge events):"]
-    lines += [
-        f"{i}. {_span(event.start, event.end)}: {ForceFinding.of_event(event).strength}"
-        for i, event in enumerate(events, 1)
-    ]
+    lines += [f"{i}. {_span(event.start, event.end)}: {event.strength}" for i, event in enumerate(events, 1)]
     if not events:
         lines.append("none")
     return "\n".join(lines)

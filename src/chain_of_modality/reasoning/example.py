@@ -35,7 +35,6 @@ from chain_of_modality.hands.tracks import HandTracks, save_hands_json
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.reasoning.analysis_text import (
     Findings,
-    ForceFinding,
     HandAction,
     HandFinding,
     ObjectFinding,
@@ -277,7 +276,7 @@ def findings_from_plan(
         if owner is None:
             raise ValueError(f"a force event at {event.start:.2f}-{event.end:.2f} s belongs to no step")
         members[owner].append(event)
-    force: list[ForceFinding] = []
+    force: list[ForceEvent] = []
     event_of: dict[int, int] = {}
     for group, found in zip(groups, members, strict=True):
         if not found:
@@ -285,7 +284,7 @@ def findings_from_plan(
                 raise ValueError(f"no force event detected for steps {[j + 1 for j in group]}")
             continue
         held = max(event.peak if event.held is None else event.held for event in found)
-        finding = ForceFinding(
+        finding = ForceEvent(
             found[0].start, max(e.end for e in found), max(e.peak for e in found), tier_of(held), held
         )
         forces = [plan.steps[j].force for j in group if _senses(plan.steps[j], force_kind)]

@@ -38,6 +38,7 @@ from chain_of_modality.plan.parse import ParseResult, looks_like_refusal, parse_
 from chain_of_modality.reasoning.analysis_text import split_sections
 from chain_of_modality.reasoning.config import AnalysisConfig
 from chain_of_modality.reasoning.prompt import Answer, Layout, PromptBuilder
+from chain_of_modality.reasoning.result import FINAL_STAGE
 from chain_of_modality.vlm.base import CallLog, VLMBackend
 from chain_of_modality.vlm.errors import ModelRefusal
 from chain_of_modality.vlm.messages import Message
@@ -45,9 +46,6 @@ from chain_of_modality.vlm.reask import complete_parsed
 
 MAX_REASKS = 2
 """Re-asks after an unreadable plan."""
-
-FINAL_STAGE = "final"
-"""Stage label of the request that yields the plan (usage and ``AnalysisResult.stages``)."""
 
 _REASK_WHAT = "the complete plan of the demonstration, one step a line, in the form asked for above"
 # An analysis reply shorter than this that opens like a refusal ("I'm sorry, I can't...") is one;

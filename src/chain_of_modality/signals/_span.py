@@ -1,27 +1,54 @@
-"""Detected periods of force before they get their tiers (what detectors hand to ``events``); mask runs."""
+"""Force events, the one type of a period of applied force (detectors, force stage, analysis text); runs."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 
+from chain_of_modality.tiers import Tier, tier_of
 
-class Span(NamedTuple):
+_PEAK_DECIMALS = 2
+
+
+@dataclass(frozen=True)
+class ForceEvent:
     """One period of applied force.
 
     Attributes:
-        start: onset [s] on the video clock.
-        end: offset [s], >= start.
+        start: onset time [s] on the video clock.
+        end: offset time [s], >= start.
         peak: peak force in [0, 1].
-        level: the force held during the period, which its tier is judged by (a contraction's
-            onset burst overshoots what the muscle then holds); None: the peak.
+        tier: force tier of the held force (light < 0.34 <= medium < 0.67 <= firm).
+        held: the force held in [0, 1], which the tier is judged by: below the peak where a
+            contraction's onset burst overshoots what the muscle then holds; the peak for a hit;
+            None: the peak.
     """
 
     start: float
     end: float
     peak: float
-    level: float | None = None
+    tier: Tier
+    held: float | None = None
+
+    @classmethod
+    def detected(cls, start: float, end: float, peak: float, held: float | None = None) -> ForceEvent:
+        """A detector's event, its tier judged by ``held`` (None: a hit, whose force held is its peak)."""
+        level = peak if held is None else held
+        return cls(start, end, peak, tier_of(level), level)
+
+    @property
+    def level(self) -> float:
+        """The force that sets the tier: the level held, or the peak."""
+        return self.peak if self.held is None else self.held
+
+    @property
+    def strength(self) -> str:
+        """``medium (held 0.52, peak 0.81)``: the tier and the values it comes from."""
+        peak = f"peak {self.peak:.{_PEAK_DECIMALS}f}"
+        if self.held is None or round(self.held, _PEAK_DECIMALS) == round(self.peak, _PEAK_DECIMALS):
+            return f"{self.tier} ({peak})"
+        return f"{self.tier} (held {self.held:.{_PEAK_DECIMALS}f}, {peak})"
 
 
 def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from chain_of_modality.signals._span import Span, true_runs
+from chain_of_modality.signals._span import ForceEvent, true_runs
 from chain_of_modality.signals.emg import held_level, plateau_level
 
 # The rest level is this low percentile of the force: it needs only a tenth of the recording at rest.
@@ -49,7 +49,7 @@ def detect_contractions(
     *,
     min_duration_s: float = MIN_DURATION_S,
     max_dip_s: float = MAX_DIP_S,
-) -> list[Span]:
+) -> list[ForceEvent]:
     """Periods of muscle contraction in a force signal from EMG.
 
     Steps: estimate the rest floor and noise spread from the quietest frames; hysteresis thresholds
@@ -84,7 +84,7 @@ def detect_contractions(
     runs = [(a, b) for a, b in runs if (b - a) / fps >= min_duration_s]
     ceiling, held_ceiling = _rest_ceilings((values, held), runs, int(round(_REST_MARGIN_S * fps)), fps, floor)
     return [
-        Span(
+        ForceEvent.detected(
             a / fps,
             (b - 1) / fps,
             float(values[a:b].max()),

@@ -3,38 +3,18 @@
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from chain_of_modality.errors import SignalError
+from chain_of_modality.signals._span import ForceEvent
 from chain_of_modality.signals.contractions import detect_contractions
 from chain_of_modality.signals.force import DEFAULT_DB_RANGE, ForceSignal, OnsetEnvelope
 from chain_of_modality.signals.onsets import detect_hits
 from chain_of_modality.tiers import FIRM_FROM, LIGHT_BELOW, TIERS, Tier, tier_of
 
 __all__ = ["FIRM_FROM", "LIGHT_BELOW", "TIERS", "ForceEvent", "Tier", "detect_force_events", "tier_of"]
-
-
-@dataclass(frozen=True)
-class ForceEvent:
-    """One period of applied force.
-
-    Attributes:
-        start: onset time [s] on the video clock.
-        end: offset time [s].
-        peak: peak force in [0, 1].
-        tier: force tier of the held force (light < 0.34 <= medium < 0.67 <= firm).
-        held: the force held in [0, 1], which the tier is judged by: below the peak where a
-            contraction's onset burst overshoots what the muscle then holds; the peak for a hit.
-    """
-
-    start: float
-    end: float
-    peak: float
-    tier: Tier
-    held: float | None = None
 
 
 def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
@@ -61,11 +41,7 @@ def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
     else:
         detector, source = detect_hits, (force.onsets or _frame_onsets(force),)
     _check_options(detector, options)
-    return [
-        ForceEvent(span.start, span.end, span.peak, tier_of(held), held)
-        for span in detector(*source, **options)
-        for held in [span.peak if span.level is None else span.level]
-    ]
+    return detector(*source, **options)
 
 
 def _frame_onsets(force: ForceSignal) -> OnsetEnvelope:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from chain_of_modality.signals._span import Span
+from chain_of_modality.signals._span import ForceEvent
 from chain_of_modality.signals.force import OnsetEnvelope
 
 # Two hits closer than this [s] are one (a fast roll is ~15 strokes a second; a flam's grace note is
@@ -29,7 +29,7 @@ _PEAK_SEARCH_S = 0.05
 _MAX_MASKING_DB = 10.0
 
 
-def detect_hits(onsets: OnsetEnvelope, *, min_interval_s: float = MIN_INTERVAL_S) -> list[Span]:
+def detect_hits(onsets: OnsetEnvelope, *, min_interval_s: float = MIN_INTERVAL_S) -> list[ForceEvent]:
     """Hits (drum strokes, taps, knocks) in a sound's onset envelope.
 
     A hit is a peak of the spectral flux, the largest within ``min_interval_s``, that passes the
@@ -58,7 +58,9 @@ def detect_hits(onsets: OnsetEnvelope, *, min_interval_s: float = MIN_INTERVAL_S
         return []
     loudest = max(added_db for _, _, added_db in hits)
     return [
-        Span(hop / onsets.rate, peak_hop / onsets.rate, float(onsets.force_of(added_db - loudest)))
+        ForceEvent.detected(
+            hop / onsets.rate, peak_hop / onsets.rate, float(onsets.force_of(added_db - loudest))
+        )
         for hop, peak_hop, added_db in hits
     ]
 
