@@ -256,6 +256,11 @@ class _OneRequest(ReasoningStrategy):
     answer: ClassVar[Answer]
     framing: ClassVar[str]
 
+    def __init_subclass__(cls, *, name: str, layout: Layout, answer: Answer, framing: str) -> None:
+        """Each one-request strategy is its four settings, given as the class's keywords."""
+        super().__init_subclass__()
+        cls.name, cls.layout, cls.answer, cls.framing = name, layout, answer, framing
+
     def run(self, prompts: PromptBuilder, session: Session) -> Outcome:
         """The one request; stages are the answer's sections (if it has them) and the plan."""
         answer = session.plan([prompts.system(self.framing), prompts.one_request(self.layout, self.answer)])
@@ -268,40 +273,26 @@ class _OneRequest(ReasoningStrategy):
         return Outcome({**stages, FINAL_STAGE: final}, answer.parsed)
 
 
-class ChainOfModalitySingle(_OneRequest):
+class ChainOfModalitySingle(
+    _OneRequest, name="com", layout="separate", answer="chained", framing="framing_com_single"
+):
     """``com`` with ``chain="single"``: the staged instructions of the chain in one request."""
 
-    name = "com"
-    layout = "separate"
-    answer = "chained"
-    framing = "framing_com_single"
 
-
-class Merged(_OneRequest):
+class Merged(_OneRequest, name="merged", layout="interleaved", answer="direct", framing="framing_merged"):
     """``merged``: all modalities interleaved in time, the plan directly."""
 
-    name = "merged"
-    layout = "interleaved"
-    answer = "direct"
-    framing = "framing_merged"
 
-
-class MergedSeparate(_OneRequest):
+class MergedSeparate(
+    _OneRequest, name="merged-sep", layout="interleaved", answer="independent", framing="framing_merged_sep"
+):
     """``merged-sep``: all modalities interleaved, a separate analysis of each, then the plan."""
 
-    name = "merged-sep"
-    layout = "interleaved"
-    answer = "independent"
-    framing = "framing_merged_sep"
 
-
-class SeparateMerged(_OneRequest):
+class SeparateMerged(
+    _OneRequest, name="sep-merged", layout="separate", answer="direct", framing="framing_sep_merged"
+):
     """``sep-merged``: each modality in its own block, the plan directly."""
-
-    name = "sep-merged"
-    layout = "separate"
-    answer = "direct"
-    framing = "framing_sep_merged"
 
 
 _STRATEGIES: dict[tuple[str, str], type[ReasoningStrategy]] = {

@@ -7,10 +7,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from chain_of_modality.demo.folder import MultimodalDemo
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-    ObjectFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding, ObjectFinding
 from chain_of_modality.reasoning.builtin.objects import frame_at, mask_shift
 
 # An object whose mask's centre moves this share of the image width was carried; the hand that

@@ -15,9 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chain_of_modality.demo.manifest import CameraIntrinsics
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding
 from chain_of_modality.reasoning.builtin.trace import (
     MERGE_GAP_S,
     TRAVEL_FRACTION,

@@ -22,9 +22,7 @@ import numpy as np
 from chain_of_modality.demo.folder import MultimodalDemo
 from chain_of_modality.demo.manifest import CameraIntrinsics
 from chain_of_modality.hands.tracks import HANDS
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding
 from chain_of_modality.reasoning.builtin.force import force_kind_of
 from chain_of_modality.reasoning.builtin.grips import (
     between_events,

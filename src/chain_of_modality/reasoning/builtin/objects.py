@@ -13,10 +13,7 @@ import numpy as np
 
 from chain_of_modality.demo.folder import MultimodalDemo
 from chain_of_modality.demo.masks import ObjectMasks
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-    ObjectFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding, ObjectFinding
 from chain_of_modality.reasoning.builtin.hands import carry_after, holds_for_other
 from chain_of_modality.reasoning.builtin.trace import HandTrace, hand_traces
 
@@ -63,17 +60,17 @@ def image_stage(
             found = ObjectFinding(index, holding)
         elif action.action in ("move", "push"):
             target = _object_at_held(demo, frame, holding, search)
-            target = target or _object_near(demo, frame, point, search, exclude=holding)
+            target = target or _best(_distances_near(demo, frame, point, search, exclude=holding))
             found = ObjectFinding(index, holding, target)
         elif action.action == "wipe":
             found = ObjectFinding(
-                index, _object_near(demo, frame, point, search, exclude=holding, largest=True)
+                index, _best(_distances_near(demo, frame, point, search, exclude=holding, largest=True))
             )
         elif action.action == "grasp" and holding is not None:  # a firmer grip on what the hand holds
             found = ObjectFinding(index, holding)
         elif action.action == "grasp" and action.event_index is None and holds_for_other(hands, index):
             # a brace wraps the body the other hand works on, not a small part near the grip point
-            found = ObjectFinding(index, _object_near(demo, frame, point, search, largest=True))
+            found = ObjectFinding(index, _best(_distances_near(demo, frame, point, search, largest=True)))
         elif action.action == "grasp" and (carry := carry_after(hands, index)) is not None:
             found = ObjectFinding(index, _carried_object(demo, frame, point, search, carry))
         elif action.action == "grasp":
@@ -85,7 +82,7 @@ def image_stage(
                 point = _median_point(traces[action.arm], action.start, action.end, point)
             found = ObjectFinding(index, _object_under_hand(demo, frame, point, search))
         else:
-            found = ObjectFinding(index, _object_near(demo, frame, point, search))
+            found = ObjectFinding(index, _best(_distances_near(demo, frame, point, search)))
         if action.action == "grasp":
             held[action.arm] = found.object
         elif action.action == "release":
@@ -104,7 +101,7 @@ def _grasped_object(
     object the grasped one is looked for around the grasp (:func:`_object_under_hand`).
     """
     if braced is None:
-        return _object_near(demo, frame, point, reach)
+        return _best(_distances_near(demo, frame, point, reach))
     return _object_under_hand(demo, frame, point, reach, exclude=braced)
 
 
@@ -153,7 +150,7 @@ def _object_under_hand(
     for k in range(max(frame - before, 0), min(frame + after, demo.masks.n_frames - 1) + 1, 3):
         for name, distance in _distances_near(demo, k, point, reach, exclude=exclude).items():
             nearest[name] = min(distance, nearest.get(name, math.inf))
-    return min(nearest, key=nearest.__getitem__) if nearest else None
+    return _best(nearest)
 
 
 def _object_at_held(demo: MultimodalDemo, frame: int, held: str | None, reach: float) -> str | None:
@@ -173,25 +170,7 @@ def _object_at_held(demo: MultimodalDemo, frame: int, held: str | None, reach: f
         return None
     distance = ndimage.distance_transform_edt(~own)
     scores = _label_scores(demo.masks, labels, distance, reach * _SEARCH_FRACTION * demo.masks.width, held)
-    return min(scores, key=scores.__getitem__) if scores else None
-
-
-def _object_near(
-    demo: MultimodalDemo,
-    frame: int,
-    point: np.ndarray,
-    reach: float,
-    *,
-    exclude: str | None = None,
-    largest: bool = False,
-) -> str | None:
-    """The object label nearest ``point`` in ``frame`` (or the one covering most of its surroundings).
-
-    Only labels within ``reach`` times :data:`_SEARCH_FRACTION` of the image width count; the
-    demonstrator and the table never do (the table is under everything).
-    """
-    scores = _distances_near(demo, frame, point, reach, exclude=exclude, largest=largest)
-    return min(scores, key=scores.__getitem__) if scores else None
+    return _best(scores)
 
 
 def _distances_near(
@@ -205,7 +184,10 @@ def _distances_near(
 ) -> dict[str, float]:
     """Score of each object label within reach of ``point`` in ``frame``, lower is better.
 
-    The score is the label's distance [px] from ``point``; with ``largest``, minus its pixel count.
+    The score is the label's distance [px] from ``point``; with ``largest``, minus its pixel count
+    (the label covering most of the surroundings wins). Only labels within ``reach`` times
+    :data:`_SEARCH_FRACTION` of the image width count; the demonstrator and the table never do
+    (the table is under everything).
     """
     if demo.masks is None or not np.all(np.isfinite(point)):
         return {}
@@ -275,3 +257,8 @@ def frame_at(demo: MultimodalDemo, time: float) -> int:
 
 def _other(arm: str) -> str:
     return "left" if arm == "right" else "right"
+
+
+def _best(scores: dict[str, float]) -> str | None:
+    """The label of the lowest score (the nearest, or the largest); None when no label scored."""
+    return min(scores, key=scores.__getitem__) if scores else None

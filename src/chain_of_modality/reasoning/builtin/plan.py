@@ -7,19 +7,17 @@ from collections.abc import Sequence
 import numpy as np
 
 from chain_of_modality.plan.schema import Step, TaskPlan
-from chain_of_modality.reasoning.analysis_text import (
-    Findings,
-    HandFinding,
-    ObjectFinding,
-)
+from chain_of_modality.reasoning.analysis_text import Findings, HandFinding, ObjectFinding
 from chain_of_modality.reasoning.builtin.hands import holds_for_other
 from chain_of_modality.tiers import TIER_FORCE, tier_of
 
 UNMEASURED_FORCE = 50.0
 """Force [0-100] of an action whose force no sensor measured: the middle of the scale, stated as such."""
+
 BRACING_FORCE = 85.0
 """Force [0-100] of an unmeasured grasp that holds an object steady while the other hand works on it:
 a brace must resist the other hand's push and torque, a firm grip (the firm tier's centre)."""
+
 _UNNAMED = "unnamed_object"  # a skill that needs an object name, when no image names it
 
 

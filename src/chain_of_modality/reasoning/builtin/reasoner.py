@@ -6,12 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from chain_of_modality.demo.folder import MultimodalDemo
-from chain_of_modality.reasoning.analysis_text import (
-    Findings,
-    HandFinding,
-    render_plan,
-    render_stage,
-)
+from chain_of_modality.reasoning.analysis_text import Findings, HandFinding, render_plan, render_stage
 from chain_of_modality.reasoning.builtin.carries import carries_seen
 from chain_of_modality.reasoning.builtin.force import force_kind_of, force_stage
 from chain_of_modality.reasoning.builtin.hands import hand_stage

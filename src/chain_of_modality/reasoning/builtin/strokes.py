@@ -12,9 +12,7 @@ import math
 
 import numpy as np
 
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding
 from chain_of_modality.reasoning.builtin.grips import EventReading
 from chain_of_modality.reasoning.builtin.trace import (
     MAX_GAP_S,

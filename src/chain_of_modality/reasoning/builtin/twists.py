@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from chain_of_modality.reasoning.analysis_text import (
-    HandFinding,
-)
+from chain_of_modality.reasoning.analysis_text import HandFinding
 from chain_of_modality.reasoning.builtin.trace import MERGE_GAP_S, HandTrace, mask_runs
 
 MIN_TWIST_DEG = 45.0
 """Smallest wrist rotation [deg] read as a twist: the plan metric's angle tolerance, below which a
 turn is as likely tracker drift as a deliberate twist."""
+
 _ROTATION_RATE_DEG_S = 60.0  # a twist turns at least this fast, throughout
 # A forearm turns through about 150-180 degrees from full pronation to full supination: a hand turns
 # no more in one grip. A longer turn read through the camera is foreshortening (and a robot's wrist,
