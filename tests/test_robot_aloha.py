@@ -48,6 +48,7 @@ def test_embodiment_checks_lengths():
             gripper_closed=arm.gripper_closed,
             gripper_force_range=arm.gripper_force_range,
             home=arm.home,
+            reach=arm.reach,
         )
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from chain_of_modality.robot.api import SkillAPI
 from chain_of_modality.robot.contact import strike_newtons
-from chain_of_modality.sim.scene import ROBOT_BASE_DISCS
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.tasks import get_task
 from chain_of_modality.tasks.play_drum import LOUD_DIP, DrumJudge
 from chain_of_modality.trials import build_robot, trial_variations
@@ -124,6 +124,6 @@ def test_trial_variations_keep_the_beat_and_move_the_drum(reference):
         assert dataclasses.replace(
             variation, radius=0.1, height=0.2, x=0, y=0.6, shell_rgba=(0, 0, 0, 1)
         ) == (dataclasses.replace(reference, radius=0.1, height=0.2, x=0, y=0.6, shell_rgba=(0, 0, 0, 1)))
-        for base_x, base_y, clear in ROBOT_BASE_DISCS:
+        for base_x, base_y, clear in get_robot(DEFAULT_ROBOT).base_discs:
             assert np.hypot(variation.x - base_x, variation.y - base_y) > clear + variation.radius
     assert len({(v.x, v.y) for v in variations}) == len(variations)

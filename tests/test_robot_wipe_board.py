@@ -15,8 +15,8 @@ import math
 import pytest
 
 from chain_of_modality.robot.api import SkillAPI
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.robot.wipe import WipeToolError, press_newtons
-from chain_of_modality.sim.scene import ROBOT_BASE_DISCS
 from chain_of_modality.tasks import get_task
 from chain_of_modality.tasks.wipe_board import DRY_INK_NEWTONS, ink_newtons, ink_segments, lane_count
 from chain_of_modality.trials import build_robot, trial_variations
@@ -93,7 +93,7 @@ def test_trial_scenes_keep_the_strokes_and_move_the_drawing() -> None:
         assert (
             min(x for x, _, _, _ in ink_segments(scene)) >= -0.031
         )  # in the right hand's reach, pointing down
-        for x, y, radius in ROBOT_BASE_DISCS:
+        for x, y, radius in get_robot(DEFAULT_ROBOT).base_discs:
             assert math.hypot(scene.eraser_xy[0] - x, scene.eraser_xy[1] - y) > radius + 0.05
     assert len({scene.centre for scene in scenes}) == len(scenes)
     assert len({scene.shape for scene in scenes}) > 2

@@ -35,18 +35,18 @@ from xml.etree import ElementTree
 
 import mujoco
 
-from chain_of_modality.robot.embodiment import Embodiment
+from chain_of_modality.robot.embodiment import ArmReach, Embodiment
 from chain_of_modality.sim.assets import gym_aloha_assets
 
 _SOURCE_FILE = "bimanual_viperx_transfer_cube.xml"
 _ARM_PREFIX = {"left": "vx300s_left", "right": "vx300s_right"}
-_ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
-_FINGER_JOINTS = ("left_finger", "right_finger")
+_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
+_FINGERS = ("left_finger", "right_finger")
 _FINGER_OPEN = (0.057, -0.057)  # [m] finger slide positions, gripper open (gym-aloha's ctrlrange)
 _FINGER_SQUEEZE = (0.0, 0.0)  # [m] closing target 21 mm past the fingers' closed limit (0.021, -0.021)
 _FINGER_KP = 3000.0  # [N/m] finger position gain: saturates at the force limit within a few mm
 _FINGER_KV = 8.0  # [N s/m] finger damping
-_GRIPPER_FORCE_RANGE = (2.0, 30.0)  # [N] per finger, at Grasp force 0 and 100
+_GRIP_FORCES = (2.0, 30.0)  # [N] per finger, at Grasp force 0 and 100
 # Per arm joint: (position gain [N m/rad], damping [N m s/rad], dry friction [N m]); the large joints
 # keep gym-aloha's gains.
 _JOINT_GAINS = {
@@ -65,6 +65,11 @@ _FINGER_FRICTION = 0.5  # [N]
 _FINGER_ARMATURE = 0.2  # [kg]
 _FINGER_LIMIT_SOLREF = (0.005, 1.0)  # (time constant [s], damping ratio)
 _HOME = (0.0, -0.96, 1.16, 0.0, -0.3, 0.0)  # [rad] gym-aloha's keyframe pose of each arm
+_BASE_XY = {"left": (-0.469, 0.5), "right": (0.469, 0.5)}  # [m] where gym-aloha's arms stand
+_BASE_CLEARANCE = 0.2  # [m] an object nearer the base than this blocks the shoulder
+# A ViperX pointing down reaches 0.535 m from its shoulder, 7.9 cm above its base.
+_SHOULDER_Z = 0.079  # [m]
+_REACH = 0.535  # [m]
 _EE_OFFSET = (
     0.13,
     0.0,
@@ -73,19 +78,9 @@ _EE_OFFSET = (
 
 
 def _aloha_arm(name: str) -> Embodiment:
-    prefix = _ARM_PREFIX[name]
-    joints = tuple(f"{prefix}/{joint}" for joint in _ARM_JOINTS)
-    fingers = tuple(f"{prefix}/{joint}" for joint in _FINGER_JOINTS)
-    return Embodiment(
-        name=name,
-        joints=joints,
-        actuators=joints,  # each actuator is named after its joint
-        end_effector=f"{prefix}/gripper",
-        gripper_actuators=fingers,
-        gripper_open=_FINGER_OPEN,
-        gripper_closed=_FINGER_SQUEEZE,
-        gripper_force_range=_GRIPPER_FORCE_RANGE,
-        home=_HOME,
+    reach = ArmReach(_BASE_XY[name], _BASE_CLEARANCE, _SHOULDER_Z, _REACH)
+    return Embodiment.prefixed(
+        name, _ARM_PREFIX[name], _JOINTS, _FINGERS, _FINGER_OPEN, _FINGER_SQUEEZE, _GRIP_FORCES, _HOME, reach
     )
 
 
@@ -93,29 +88,37 @@ ALOHA_ARMS: Mapping[str, Embodiment] = {name: _aloha_arm(name) for name in _ARM_
 """The two ViperX arms of ALOHA, by their names in programs (``"left"``, ``"right"``)."""
 
 
-def aloha_spec() -> mujoco.MjSpec:
-    """A new spec of the two ViperX arms alone: joints, actuators, grippers and end-effector sites.
+def aloha_spec(arms: Mapping[str, Embodiment] = ALOHA_ARMS) -> mujoco.MjSpec:
+    """A new spec of the ViperX arms alone: joints, actuators, grippers and end-effector sites.
+
+    Args:
+        arms: which of ``ALOHA_ARMS`` (all by default; a one-armed robot takes one).
 
     Returns:
         The spec; every joint, actuator and site is named (see ``ALOHA_ARMS``).
     """
     assets = gym_aloha_assets()
+    prefixes = [_ARM_PREFIX[name] for name in arms]
     # The arms and their dependencies are included as they are; the actuators are the <actuator>
-    # block of the bimanual scene file (the rest of that file is its table, box and keyframe).
-    actuators_xml = ElementTree.tostring(ElementTree.parse(assets / _SOURCE_FILE).getroot().find("actuator"))
+    # block of the bimanual scene file (the rest of that file is its table, box and keyframe), less
+    # those of the arms left out.
+    block = ElementTree.parse(assets / _SOURCE_FILE).getroot().find("actuator")
+    for actuator in list(block):
+        if actuator.get("joint").split("/")[0] not in prefixes:
+            block.remove(actuator)
+    includes = "".join(f'<include file="{assets / f"{prefix}.xml"}"/>' for prefix in prefixes)
     spec = mujoco.MjSpec.from_string(
         f'<mujoco model="aloha"><compiler meshdir="{assets}"/>'
         f'<include file="{assets / "vx300s_dependencies.xml"}"/>'
-        f'<worldbody><include file="{assets / "vx300s_left.xml"}"/>'
-        f'<include file="{assets / "vx300s_right.xml"}"/></worldbody>'
-        f"{actuators_xml.decode()}</mujoco>"
+        f"<worldbody>{includes}</worldbody>"
+        f"{ElementTree.tostring(block).decode()}</mujoco>"
     )
     spec.compiler.degree = False
     for actuator in spec.actuators:
         actuator.name = actuator.target
     actuators = {actuator.name: actuator for actuator in spec.actuators}
     bodies = {body.name: body for body in spec.bodies}
-    for arm in ALOHA_ARMS.values():
+    for arm in arms.values():
         prefix = _ARM_PREFIX[arm.name]
         bodies[f"{prefix}/gripper_link"].add_site(
             name=arm.end_effector, pos=list(_EE_OFFSET), size=[0.008, 0, 0], rgba=[1, 0.5, 0, 0], group=4
@@ -133,7 +136,7 @@ def aloha_spec() -> mujoco.MjSpec:
         for name, body in bodies.items():
             if name.startswith(prefix):
                 body.gravcomp = 1.0
-        for joint_name in _ARM_JOINTS:
+        for joint_name in _JOINTS:
             kp, kv, friction = _JOINT_GAINS[joint_name]
             joint = spec.joint(f"{prefix}/{joint_name}")
             joint.frictionloss = friction
@@ -142,7 +145,7 @@ def aloha_spec() -> mujoco.MjSpec:
             actuator = actuators[f"{prefix}/{joint_name}"]
             actuator.gainprm[0] = kp
             actuator.biasprm[1] = -kp
-        left_finger, right_finger = (f"{prefix}/{finger}" for finger in _FINGER_JOINTS)
+        left_finger, right_finger = (f"{prefix}/{finger}" for finger in _FINGERS)
         spec.add_equality(
             type=mujoco.mjtEq.mjEQ_JOINT,
             name1=right_finger,
@@ -150,7 +153,7 @@ def aloha_spec() -> mujoco.MjSpec:
             objtype=mujoco.mjtObj.mjOBJ_JOINT,
             data=[0, -1, 0, 0, 0] + [0] * 6,
         )
-        for finger in _FINGER_JOINTS:
+        for finger in _FINGERS:
             joint = spec.joint(f"{prefix}/{finger}")
             joint.frictionloss = _FINGER_FRICTION
             joint.armature = _FINGER_ARMATURE

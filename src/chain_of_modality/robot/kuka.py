@@ -38,6 +38,7 @@ from pathlib import Path
 
 import mujoco
 
+from chain_of_modality.robot.aloha import ALOHA_ARMS
 from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 
@@ -47,6 +48,7 @@ _BASE_YAW = {"left": 0.0, "right": math.pi}  # [rad] the URDF's +x (A1 = 0) face
 _FLOOR_Z = -0.75  # [m] the scene's floor (sim/scene.py), where the pedestals stand
 _PEDESTAL_HALF_WIDTH = 0.1  # [m]
 _AXES = ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
+_FINGERS = ("finger_left", "finger_right")
 # KUKA's LBR iiwa 7 R800 data sheet (specifications of the LBR iiwa 7 R800 and 14 R820): axis ranges
 # [deg], maximum torques [N m] and the robot's mass [kg]. Its maximum speeds, 98/98/100/130/140/180/180
 # deg/s, are above the skills' joint speed (``motion.JOINT_SPEED``, 57 deg/s) and twist speed (86 deg/s).
@@ -69,7 +71,7 @@ _HOME = (0.0, 0.08, 0.0, -1.77, 0.0, 1.29, 0.0)
 # with half of it, 2.5-40 N, as ALOHA's 2-30 N. Each finger travels half the stroke; the box sizes are
 # ours. (The Robotiq 2F-85's lightest grip, 20 N, held the plug's light grasp too hard to slide.)
 _STROKE = 0.11  # [m]
-_GRIPPER_FORCE_RANGE = (2.5, 40.0)  # [N] per finger, at Grasp force 0 and 100
+_GRIP_FORCES = (2.5, 40.0)  # [N] per finger, at Grasp force 0 and 100
 _GRIPPER_MASS = 1.2  # [kg]
 _FINGER_MASS = 0.06  # [kg] of the gripper's mass, each
 _FLANGE = 0.045  # [m] the flange beyond A7's origin in link_7 (0.126 m from A6 less the URDF's 0.081 m)
@@ -133,18 +135,11 @@ def kuka_assets() -> Path:
 
 
 def _kuka_arm(name: str) -> Embodiment:
-    prefix = _ARM_PREFIX[name]
-    joints = tuple(f"{prefix}/{axis}" for axis in _AXES)
-    return Embodiment(
-        name=name,
-        joints=joints,
-        actuators=joints,  # each actuator is named after its joint
-        end_effector=f"{prefix}/gripper",
-        gripper_actuators=(f"{prefix}/finger_left", f"{prefix}/finger_right"),
-        gripper_open=_FINGER_OPEN,
-        gripper_closed=_FINGER_SQUEEZE,
-        gripper_force_range=_GRIPPER_FORCE_RANGE,
-        home=_HOME,
+    # Trial scenes keep ALOHA's layout, its bases' keep-out discs and its shorter reach, which the
+    # iiwa covers (see above): both robots are compared in the same scenes.
+    reach = ALOHA_ARMS[name].reach
+    return Embodiment.prefixed(
+        name, _ARM_PREFIX[name], _AXES, _FINGERS, _FINGER_OPEN, _FINGER_SQUEEZE, _GRIP_FORCES, _HOME, reach
     )
 
 
@@ -279,7 +274,7 @@ def _add_gripper(arm: mujoco.MjSpec, flange_link: mujoco.MjsBody) -> None:
         actuator.set_to_position(kp=_FINGER_KP)
         actuator.ctrlrange = sorted((_FINGER_OPEN[0], _FINGER_SQUEEZE[0]))
         actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        actuator.forcerange = [-_GRIPPER_FORCE_RANGE[1], _GRIPPER_FORCE_RANGE[1]]
+        actuator.forcerange = [-_GRIP_FORCES[1], _GRIP_FORCES[1]]
     # The WSG's fingers are driven together (Drake models the coupling as a stiff PD constraint):
     # free fingers close on an object unevenly, and a push shoves it across the hand.
     arm.add_equality(

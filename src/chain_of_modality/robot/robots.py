@@ -1,9 +1,12 @@
-"""The robots programs can run on, by name (``--robot aloha``, ``--robot kuka``)."""
+"""The robots programs can run on, by name (``--robot aloha``, ``--robot kuka``, ``--robot viperx``).
+
+A robot is data: one module with its arms (``Embodiment``) and its spec, and one line here.
+"""
 
 from __future__ import annotations
 
 import difflib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -12,10 +15,15 @@ from chain_of_modality.robot.aloha import ALOHA_ARMS, aloha_spec
 from chain_of_modality.robot.embodiment import Embodiment
 from chain_of_modality.robot.errors import RobotError
 from chain_of_modality.robot.kuka import KUKA_ARMS, kuka_assets, kuka_spec
+from chain_of_modality.robot.viperx import VIPERX_ARMS, viperx_spec
 
 
 class UnknownRobotError(RobotError):
     """A robot name is not one of :data:`ROBOTS`; the message lists them."""
+
+
+class MissingArmError(RobotError):
+    """A task needs an arm the robot does not have; the message names both."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +54,24 @@ class RobotModel:
         scene.attach(robot, frame=frame, prefix="")
         return names
 
+    @property
+    def base_discs(self) -> tuple[tuple[float, float, float], ...]:
+        """(x, y, radius) [m] around the arms' bases, kept free of objects in trial scenes."""
+        return tuple(arm.reach.disc for arm in self.arms.values())
+
+    def require_arms(self, arms: Iterable[str], task: str) -> None:
+        """Refuse ``task`` on this robot unless it has every arm in ``arms``.
+
+        Raises:
+            MissingArmError: an arm is missing; the message names the arms needed and those there are.
+        """
+        needed = sorted(set(arms))
+        if not set(needed) <= set(self.arms):
+            raise MissingArmError(
+                f"task {task!r} needs the arms {', '.join(map(repr, needed))}; "
+                f"robot {self.name!r} has {', '.join(map(repr, self.arms))}"
+            )
+
 
 ROBOTS: dict[str, RobotModel] = {
     "aloha": RobotModel(
@@ -58,6 +84,7 @@ ROBOTS: dict[str, RobotModel] = {
         kuka_spec,
         kuka_assets,
     ),
+    "viperx": RobotModel("viperx", "one ViperX 300 S, ALOHA's right arm alone", VIPERX_ARMS, viperx_spec),
 }
 """Every robot by name."""
 

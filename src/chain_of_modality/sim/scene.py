@@ -37,10 +37,6 @@ WORKSPACE = ((-0.22, 0.22), (0.36, 0.66))
 """((x_min, x_max), (y_min, y_max)) [m] where task objects go: in reach of a seated person and
 of both ALOHA arms (bases at x = -0.469 and 0.469, y = 0.5)."""
 
-ROBOT_BASE_DISCS = ((-0.469, 0.5, 0.2), (0.469, 0.5, 0.2))
-"""(x, y, radius) [m] around the ALOHA arm bases, kept free of objects in robot trials (pass them
-to ``sample_distractors`` as occupied): an object there blocks an arm's shoulder."""
-
 HAND_REST = {"left": (-0.2, 0.33), "right": (0.2, 0.33)}
 """Where the person's palms rest on the table between actions, (x, y) [m]."""
 
@@ -158,6 +154,22 @@ _DISTRACTOR_RGBA = (
     (0.9, 0.75, 0.3, 1.0),
     (0.12, 0.12, 0.14, 1.0),
 )
+_CYLINDER, _BOX = mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX
+# Each distractor's geoms: (kind, name, type, size, pos, rgba, mass); rgba None is the distractor's
+# colour, mass None MuJoCo's default density.
+_DISTRACTOR_GEOMS = (
+    ("mug", "mug_body", _CYLINDER, (0.04, 0.045, 0), (0, 0, 0.045), None, 0.3),
+    ("mug", "mug_handle", _BOX, (0.012, 0.006, 0.028), (0.05, 0, 0.05), None, 0.02),
+    ("mug", "mug_coffee", _CYLINDER, (0.035, 0.001, 0), (0, 0, 0.085), (0.25, 0.14, 0.07, 1), None),
+    ("book", "book_cover", _BOX, (0.105, 0.075, 0.014), (0, 0, 0.014), None, 0.4),
+    ("book", "book_pages", _BOX, (0.1, 0.076, 0.011), (0.006, 0, 0.014), (0.95, 0.93, 0.86, 1), None),
+    ("phone", "phone_case", _BOX, (0.075, 0.036, 0.004), (0, 0, 0.004), None, 0.18),
+    ("phone", "phone_screen", _BOX, (0.07, 0.032, 0.0005), (0, 0, 0.0085), (0.05, 0.06, 0.08, 1), None),
+    ("tape_roll", "tape_outer", _CYLINDER, (0.045, 0.012, 0), (0, 0, 0.012), None, 0.1),
+    ("tape_roll", "tape_core", _CYLINDER, (0.028, 0.0125, 0), (0, 0, 0.012), (0.76, 0.62, 0.42, 1), None),
+    ("tin", "tin_body", _CYLINDER, (0.038, 0.05, 0), (0, 0, 0.05), None, 0.35),
+    ("tin", "tin_lid", _CYLINDER, (0.039, 0.004, 0), (0, 0, 0.1), (0.75, 0.75, 0.78, 1), None),
+)
 _DISTRACTOR_REGIONS = (((-0.5, -0.3), (0.3, 0.85)), ((0.3, 0.5), (0.3, 0.85)), ((-0.3, 0.3), (0.74, 0.88)))
 
 
@@ -243,7 +255,13 @@ def add_distractors(spec: mujoco.MjSpec, distractors: Sequence[Distractor]) -> N
         body = spec.worldbody.add_body(
             name=item.kind, pos=[item.x, item.y, TABLE_TOP_Z], quat=yaw_quat(item.yaw)
         )
-        _DISTRACTOR_BUILDERS[item.kind](body, list(item.rgba))
+        for kind, name, shape, size, pos, rgba, mass in _DISTRACTOR_GEOMS:
+            if kind != item.kind:
+                continue
+            weight = {} if mass is None else {"mass": mass}
+            body.add_geom(
+                name=name, type=shape, size=list(size), pos=list(pos), rgba=list(rgba or item.rgba), **weight
+            )
 
 
 def _rest_zones() -> list[tuple[float, float, float]]:
@@ -255,86 +273,3 @@ def _rest_zones() -> list[tuple[float, float, float]]:
 def yaw_quat(yaw: float) -> list[float]:
     """Quaternion (w, x, y, z) of a rotation by ``yaw`` [rad] about +z."""
     return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-
-
-def _add_mug(body: mujoco.MjsBody, rgba: list[float]) -> None:
-    cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
-    body.add_geom(
-        name="mug_body", type=cylinder, size=[0.04, 0.045, 0], pos=[0, 0, 0.045], rgba=rgba, mass=0.3
-    )
-    body.add_geom(
-        name="mug_handle",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[0.012, 0.006, 0.028],
-        pos=[0.05, 0, 0.05],
-        rgba=rgba,
-        mass=0.02,
-    )
-    body.add_geom(
-        name="mug_coffee",
-        type=cylinder,
-        size=[0.035, 0.001, 0],
-        pos=[0, 0, 0.085],
-        rgba=[0.25, 0.14, 0.07, 1],
-    )
-
-
-def _add_book(body: mujoco.MjsBody, rgba: list[float]) -> None:
-    box = mujoco.mjtGeom.mjGEOM_BOX
-    body.add_geom(
-        name="book_cover", type=box, size=[0.105, 0.075, 0.014], pos=[0, 0, 0.014], rgba=rgba, mass=0.4
-    )
-    body.add_geom(
-        name="book_pages",
-        type=box,
-        size=[0.1, 0.076, 0.011],
-        pos=[0.006, 0, 0.014],
-        rgba=[0.95, 0.93, 0.86, 1],
-    )
-
-
-def _add_phone(body: mujoco.MjsBody, rgba: list[float]) -> None:
-    box = mujoco.mjtGeom.mjGEOM_BOX
-    body.add_geom(
-        name="phone_case", type=box, size=[0.075, 0.036, 0.004], pos=[0, 0, 0.004], rgba=rgba, mass=0.18
-    )
-    body.add_geom(
-        name="phone_screen",
-        type=box,
-        size=[0.07, 0.032, 0.0005],
-        pos=[0, 0, 0.0085],
-        rgba=[0.05, 0.06, 0.08, 1],
-    )
-
-
-def _add_tape_roll(body: mujoco.MjsBody, rgba: list[float]) -> None:
-    cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
-    body.add_geom(
-        name="tape_outer", type=cylinder, size=[0.045, 0.012, 0], pos=[0, 0, 0.012], rgba=rgba, mass=0.1
-    )
-    body.add_geom(
-        name="tape_core",
-        type=cylinder,
-        size=[0.028, 0.0125, 0],
-        pos=[0, 0, 0.012],
-        rgba=[0.76, 0.62, 0.42, 1],
-    )
-
-
-def _add_tin(body: mujoco.MjsBody, rgba: list[float]) -> None:
-    cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
-    body.add_geom(
-        name="tin_body", type=cylinder, size=[0.038, 0.05, 0], pos=[0, 0, 0.05], rgba=rgba, mass=0.35
-    )
-    body.add_geom(
-        name="tin_lid", type=cylinder, size=[0.039, 0.004, 0], pos=[0, 0, 0.1], rgba=[0.75, 0.75, 0.78, 1]
-    )
-
-
-_DISTRACTOR_BUILDERS = {
-    "mug": _add_mug,
-    "book": _add_book,
-    "phone": _add_phone,
-    "tape_roll": _add_tape_roll,
-    "tin": _add_tin,
-}

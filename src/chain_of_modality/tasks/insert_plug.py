@@ -59,6 +59,7 @@ import numpy as np
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.robot.insert import INSERT_NEWTONS_PER_UNIT
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -506,10 +507,15 @@ def reference() -> InsertPlugVariation:
 
 
 def trial_variation(
-    variation: InsertPlugVariation, rng: np.random.Generator, unseen: bool
+    variation: InsertPlugVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> InsertPlugVariation:
-    """The same arm and forces; plug, box and strip placed anew on that arm's side, no distractors."""
+    """The same arm and forces; plug, box and strip placed anew on that arm's side, no distractors.
+
+    Raises:
+        MissingArmError: ``robot`` lacks the arm.
+    """
     del unseen  # the plug has no unseen kinds
+    get_robot(robot).require_arms((variation.arm,), task_name(__name__))
     plug, yaw, strip, box = _layout(rng, variation.arm)
     return replace(
         variation,

@@ -57,6 +57,7 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -408,11 +409,17 @@ def reference() -> OpenBottleVariation:
 
 
 def trial_variation(
-    variation: OpenBottleVariation, rng: np.random.Generator, unseen: bool
+    variation: OpenBottleVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> OpenBottleVariation:
-    """The same twists, angle, grips and arms; a new bottle place (and type if ``unseen``)."""
+    """The same twists, angle, grips and arms; a new bottle place (and type if ``unseen``).
+
+    Raises:
+        MissingArmError: the robot lacks the holding or the twisting arm.
+    """
+    model = get_robot(robot)
+    model.require_arms((variation.holding_arm, variation.twisting_arm), task_name(__name__))
     bottle = int(rng.integers(SEEN_BOTTLE + 1, len(BOTTLE_TYPES))) if unseen else SEEN_BOTTLE
-    taken = list(scene.ROBOT_BASE_DISCS)
+    taken = list(model.base_discs)
     region = (_TRIAL_X[variation.twisting_arm], _TRIAL_Y)
     ((x, y),) = scene.sample_positions(rng, [_BOTTLE_FOOTPRINT], region, taken)
     distractors = scene.sample_distractors(rng, [*taken, (x, y, _BOTTLE_FOOTPRINT + 0.05)])

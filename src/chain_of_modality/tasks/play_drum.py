@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -37,6 +38,8 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.robot.embodiment import Embodiment
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -247,10 +250,8 @@ _REFERENCE_SEED = 5
 # Both arms strike their own half of the skin: the drum stays where each reaches pointing down.
 _TRIAL_X = (-0.08, 0.08)  # [m]
 _TRIAL_Y = (0.5, 0.65)  # [m]
-# A ViperX pointing down reaches 0.535 m from its shoulder (7.9 cm above its base): a tall drum at the
-# far corners puts the start of a strike (10 cm above the skin, half a radius in from the centre) out.
-_REACH = 0.535  # [m]
-_SHOULDER_Z = 0.079  # [m]
+# A strike starts 10 cm above the skin, half a radius in from the centre: on a tall drum at the far
+# corners that is out of an arm's reach.
 _STRIKE_START = 0.1  # [m]
 _LAYOUT_TRIES = 50
 LOUD_DIP = 0.0043
@@ -271,18 +272,24 @@ def reference() -> PlayDrumVariation:
 
 
 def trial_variation(
-    variation: PlayDrumVariation, rng: np.random.Generator, unseen: bool
+    variation: PlayDrumVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> PlayDrumVariation:
-    """The same beat, hands, forces and tempo; a new drum (size, colour) placed where both arms reach."""
+    """The same beat, hands, forces and tempo; a new drum (size, colour) where every arm of ``robot`` reaches.
+
+    Raises:
+        MissingArmError: the robot lacks an arm that strikes.
+    """
     del unseen  # drums have no unseen kinds
+    model = get_robot(robot)
+    model.require_arms(variation.arms, task_name(__name__))
     for _ in range(_LAYOUT_TRIES):
         radius = round(float(rng.uniform(0.1, 0.13)), 4)
         height = round(float(rng.uniform(0.15, 0.22)), 4)
-        ((x, y),) = scene.sample_positions(rng, [radius + 0.03], (_TRIAL_X, _TRIAL_Y), scene.ROBOT_BASE_DISCS)
-        if _both_reach(x, y, radius, height):
+        ((x, y),) = scene.sample_positions(rng, [radius + 0.03], (_TRIAL_X, _TRIAL_Y), model.base_discs)
+        if _every_arm_reaches(model.arms.values(), x, y, radius, height):
             break
     else:
-        raise VariationError("cannot place a drum where both arms reach its skin")
+        raise VariationError(f"cannot place a drum where every arm of {robot!r} reaches its skin")
     return dataclasses.replace(
         variation,
         radius=radius,
@@ -294,13 +301,12 @@ def trial_variation(
     )
 
 
-def _both_reach(x: float, y: float, radius: float, height: float) -> bool:
+def _every_arm_reaches(arms: Iterable[Embodiment], x: float, y: float, radius: float, height: float) -> bool:
     """Whether each arm reaches the start of its strike, above its own half of the skin."""
-    for base_x, base_y, _ in scene.ROBOT_BASE_DISCS:
-        start = np.array([x + np.sign(base_x) * radius / 2, y, height + _STRIKE_START])
-        if np.linalg.norm(start - [base_x, base_y, _SHOULDER_Z]) > _REACH:
-            return False
-    return True
+    return all(
+        arm.reach.reaches([x + np.sign(arm.reach.base[0]) * radius / 2, y, height + _STRIKE_START])
+        for arm in arms
+    )
 
 
 class DrumJudge:

@@ -36,6 +36,7 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.robot.contact import PRESS_NEWTONS
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -225,12 +226,18 @@ def reference() -> PressCubeVariation:
 
 
 def trial_variation(
-    variation: PressCubeVariation, rng: np.random.Generator, unseen: bool
+    variation: PressCubeVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> PressCubeVariation:
-    """The same cubes, order, forces and hands; each cube placed anew where its arm reaches."""
+    """The same cubes, order, forces and hands; each cube placed anew where its arm of ``robot`` reaches.
+
+    Raises:
+        MissingArmError: the robot lacks an arm that presses.
+    """
     del unseen  # the cubes have no unseen kinds
+    model = get_robot(robot)
+    model.require_arms(variation.arms, task_name(__name__))
     for _ in range(_LAYOUT_TRIES):
-        positions = _place_by_arm(rng, variation.arms)
+        positions = _place_by_arm(rng, variation.arms, model.base_discs)
         if positions is not None:
             break
     else:
@@ -240,9 +247,9 @@ def trial_variation(
     )
 
 
-def _place_by_arm(rng: np.random.Generator, arms) -> list[tuple[float, float]] | None:
-    """One cube after the other, each where its arm reaches; None if a cube finds no room."""
-    taken = list(scene.ROBOT_BASE_DISCS)
+def _place_by_arm(rng: np.random.Generator, arms, bases) -> list[tuple[float, float]] | None:
+    """One cube after the other, each where its arm reaches, clear of ``bases``; None if one finds no room."""
+    taken = list(bases)
     positions = []
     for arm in arms:
         try:

@@ -41,6 +41,7 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -481,14 +482,19 @@ def reference() -> WipeBoardVariation:
 
 
 def trial_variation(
-    variation: WipeBoardVariation, rng: np.random.Generator, unseen: bool
+    variation: WipeBoardVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> WipeBoardVariation:
     """A new drawing (shape, colour, place) as many lanes deep, the board and eraser moved.
 
     The strokes' forces, count and directions, the grip and the arm are kept; the drawing is
     redrawn until it needs the same number of lanes. ``unseen`` changes nothing: every drawing is
-    of the same kind.
+    of the same kind. The distractors keep clear of ``robot``'s bases.
+
+    Raises:
+        MissingArmError: the robot lacks the wiping arm.
     """
+    model = get_robot(robot)
+    model.require_arms((variation.arm,), task_name(__name__))
     lanes = len(variation.wipe_forces) // variation.passes
     s = mirror(variation.arm)
     board = (round(s * float(rng.uniform(0.03, 0.05)), 4), round(float(rng.uniform(0.57, 0.6)), 4))
@@ -516,7 +522,7 @@ def trial_variation(
         round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
         round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
     )
-    footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *scene.ROBOT_BASE_DISCS]
+    footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *model.base_discs]
     return dataclasses.replace(
         variation,
         marker=choose_str("marker", None, tuple(MARKERS), rng),  # type: ignore[arg-type]
