@@ -104,23 +104,19 @@ class SkillAPI:
 
     def Push_towards(self, arm: str, target: Target, force: float) -> None:
         """Push the held or touched object towards a target with a ``force`` (0-100)."""
-        embodiment = self.robot.arm(arm)
-        insert.push_towards(self.robot, embodiment, self._location(target), _force(force))
+        self._with_force(insert.push_towards, arm, target, force)
 
     def Insert(self, arm: str, target: Target, force: float) -> None:
         """Insert the held object into a receptacle (``target``), pushing with ``force`` (0-100)."""
-        embodiment = self.robot.arm(arm)
-        insert.insert(self.robot, embodiment, self._location(target), _force(force))
+        self._with_force(insert.insert, arm, target, force)
 
     def Press(self, arm: str, object: Target, force: float) -> None:
         """Press down on an object with the closed hand with ``force`` (0-100), then let go."""
-        embodiment = self.robot.arm(arm)
-        contact.press(self.robot, embodiment, self._location(object), _force(force))
+        self._with_force(contact.press, arm, object, force)
 
     def Hit(self, arm: str, object: Target, force: float) -> None:
         """Strike an object once from above; ``force`` (0-100) sets the strike's peak force (loudness)."""
-        embodiment = self.robot.arm(arm)
-        contact.hit(self.robot, embodiment, self._location(object), _force(force))
+        self._with_force(contact.hit, arm, object, force)
 
     def Wipe(self, arm: str, object: Target, force: float, direction: str | None = None) -> None:
         """Wipe the held tool across a surface (``object``), pressing with ``force`` (0-100).
@@ -138,6 +134,11 @@ class SkillAPI:
         if object is not None:
             self.robot.object_name(object)
         skills.lift(self.robot, embodiment)
+
+    def _with_force(self, skill: Callable[..., None], arm: str, target: object, force: float) -> None:
+        """Run a controller that takes the arm, the target's location and a force, checked in that order."""
+        embodiment = self.robot.arm(arm)
+        skill(self.robot, embodiment, self._location(target), _force(force))
 
     def _location(self, target: object) -> Location:
         if isinstance(target, str):
@@ -164,20 +165,20 @@ def _number(value: object, what: str) -> float:
     return float(value)
 
 
+def _within(value: object, what: str, bounds: tuple[float, float], unit: str = "") -> float:
+    number = _number(value, what)
+    low, high = bounds
+    if not low <= number <= high:
+        raise SkillArgumentError(f"{what} must be between {low:g} and {high:g}{unit}, got {number:g}")
+    return number
+
+
 def _force(value: object) -> float:
-    force = _number(value, "force")
-    low, high = FORCE_RANGE
-    if not low <= force <= high:
-        raise SkillArgumentError(f"force must be between {low:g} and {high:g}, got {force:g}")
-    return force
+    return _within(value, "force", FORCE_RANGE)
 
 
 def _angle(value: object) -> float:
-    angle = _number(value, "angle")
-    low, high = ANGLE_RANGE
-    if not low <= angle <= high:
-        raise SkillArgumentError(f"angle must be between {low:g} and {high:g} degrees, got {angle:g}")
-    return angle
+    return _within(value, "angle", ANGLE_RANGE, " degrees")
 
 
 def _choice(value: object, choices: tuple[str, ...], what: str) -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import sys
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -91,16 +92,18 @@ class RobotTask:
     Attributes:
         reference: ``() -> Variation``, the task's reference demonstration (fixed control
             parameters); ``com oracle`` and ``com execute`` without a demo use it.
-        trial_variation: ``(variation, rng, unseen) -> Variation``, a new scene for one robot
-            trial: the control parameters of ``variation`` (what the program encodes: counts,
-            forces, directions, order) with a fresh draw of what the paper randomises (placement,
-            bottle types, marker shapes and colours; ``unseen`` asks for the unseen objects).
+        trial_variation: ``(variation, rng, unseen, robot=DEFAULT_ROBOT) -> Variation``, a new scene
+            for one robot trial: the control parameters of ``variation`` (what the program encodes:
+            counts, forces, directions, order) with a fresh draw of what the paper randomises
+            (placement, bottle types, marker shapes and colours; ``unseen`` asks for the unseen
+            objects), laid out for the robot's arms (``Embodiment.reach``, by robot name); it raises
+            ``MissingArmError`` for a robot without an arm the task needs.
         judge: ``(variation, sim) -> Judge``, the success check of one trial.
         oracle: ``(variation) -> str``, the hand-written program (imports only from ``skills``).
     """
 
     reference: Callable[[], Variation]
-    trial_variation: Callable[[Any, np.random.Generator, bool], Variation]
+    trial_variation: Callable[..., Variation]
     judge: Callable[[Any, Simulation], Judge]
     oracle: Callable[[Any], str]
 
@@ -188,6 +191,40 @@ def lookup(tasks: Mapping[str, Task], name: str) -> Task:
 def task_name(module_name: str) -> str:
     """A task's registry name, the last part of its module name (``open_bottle``)."""
     return module_name.rsplit(".", 1)[-1]
+
+
+def module_task(
+    module_name: str, judge: Callable[[Any, Simulation], Judge] | None = None, **about: Any
+) -> Task:
+    """The ``TASK`` of the task module ``module_name``, wired to the module's functions by their names.
+
+    Every task module defines ``sample_variation``, ``add_objects``, ``ground_truth_plan`` and
+    ``perform``; one robots do (``judge`` given) also ``reference``, ``trial_variation`` and ``oracle``.
+
+    Args:
+        module_name: the module's ``__name__``; the task's name is its last part.
+        judge: the robot trials' success check (:class:`RobotTask`); None for a task robots do not do.
+        **about: the rest of :class:`Task`'s fields: ``summary``, ``tags``, ``force_modality``,
+            ``objects``, ``aliases``, ``overrides`` and ``variation_type``.
+    """
+    module = sys.modules[module_name]
+    robot = None
+    if judge is not None:
+        robot = RobotTask(
+            reference=module.reference,
+            trial_variation=module.trial_variation,
+            judge=judge,
+            oracle=module.oracle,
+        )
+    return Task(
+        name=task_name(module_name),
+        sample_variation=module.sample_variation,
+        add_objects=module.add_objects,
+        ground_truth_plan=module.ground_truth_plan,
+        perform=module.perform,
+        robot=robot,
+        **about,
+    )
 
 
 def choose_int(name: str, value: int | None, low: int, high: int, rng: np.random.Generator) -> int:

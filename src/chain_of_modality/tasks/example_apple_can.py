@@ -39,7 +39,7 @@ from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import Task, Variation, task_name
+from chain_of_modality.tasks.base import Variation, module_task
 
 APPLE_RADIUS = 0.038
 """[m]."""
@@ -245,8 +245,8 @@ def perform(variation: AppleCanVariation, rng: np.random.Generator) -> Performan
     return script.finish(plan)
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="the prompts' example: press an apple, turn a can, press the can (no test task's objects)",
     tags=frozenset({"prompt_example"}),
     force_modality="emg",
@@ -254,8 +254,4 @@ TASK = Task(
     aliases={"apple": ("fruit",), "can": ("tin_can", "soda_can", "drink_can", "cylinder")},
     overrides=(),
     variation_type=AppleCanVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
 )

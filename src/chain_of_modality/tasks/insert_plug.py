@@ -66,15 +66,7 @@ from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.kinematics import axis_angle, euler_matrix
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, module_task
 
 PLUG_HALF = (0.012, 0.045, 0.025)
 """Half extents of the plug's body [m] (x across, y along: the prongs leave its +y face, z up)."""
@@ -515,7 +507,7 @@ def trial_variation(
         MissingArmError: ``robot`` lacks the arm.
     """
     del unseen  # the plug has no unseen kinds
-    get_robot(robot).require_arms((variation.arm,), task_name(__name__))
+    get_robot(robot).require_arms((variation.arm,), TASK.name)
     plug, yaw, strip, box = _layout(rng, variation.arm)
     return replace(
         variation,
@@ -579,8 +571,8 @@ def oracle(variation: InsertPlugVariation) -> str:
     )
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="grasp a plug lightly, square it in the hand on a box, grasp it firmly and insert it",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -592,9 +584,5 @@ TASK = Task(
     },
     overrides=(Override("arm", str, "the arm that does it: left or right"),),
     variation_type=InsertPlugVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=PlugJudge, oracle=oracle),
+    judge=PlugJudge,
 )

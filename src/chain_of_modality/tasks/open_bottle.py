@@ -63,16 +63,7 @@ from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    choose_int,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_int, module_task
 
 THREAD_PITCH = 0.004
 """Rise of the cap per turn of the thread [m]."""
@@ -417,7 +408,7 @@ def trial_variation(
         MissingArmError: the robot lacks the holding or the twisting arm.
     """
     model = get_robot(robot)
-    model.require_arms((variation.holding_arm, variation.twisting_arm), task_name(__name__))
+    model.require_arms((variation.holding_arm, variation.twisting_arm), TASK.name)
     bottle = int(rng.integers(SEEN_BOTTLE + 1, len(BOTTLE_TYPES))) if unseen else SEEN_BOTTLE
     taken = list(model.base_discs)
     region = (_TRIAL_X[variation.twisting_arm], _TRIAL_Y)
@@ -618,8 +609,8 @@ def _add_cap(cap: mujoco.MjsBody, kind: BottleType) -> None:
     )
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="hold a bottle with one hand and twist its cap off with the other, in 1-5 twists",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -635,9 +626,5 @@ TASK = Task(
         Override("holding_arm", str, "arm that holds the bottle: left or right (the other twists)"),
     ),
     variation_type=OpenBottleVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=OpenJudge, oracle=oracle),
+    judge=OpenJudge,
 )

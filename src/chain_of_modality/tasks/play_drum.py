@@ -45,16 +45,7 @@ from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    choose_str,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_str, module_task
 
 BEAT_LENGTHS = (2, 8)
 """Fewest and most hits of a beat."""
@@ -281,7 +272,7 @@ def trial_variation(
     """
     del unseen  # drums have no unseen kinds
     model = get_robot(robot)
-    model.require_arms(variation.arms, task_name(__name__))
+    model.require_arms(variation.arms, TASK.name)
     for _ in range(_LAYOUT_TRIES):
         radius = round(float(rng.uniform(0.1, 0.13)), 4)
         height = round(float(rng.uniform(0.15, 0.22)), 4)
@@ -379,8 +370,8 @@ def _default_mode(rng: np.random.Generator) -> str:
     return "right" if roll < 0.5 else ("both" if roll < 0.85 else "left")
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="strike a hand drum in a beat of loud and soft hits, with one hand or both",
     tags=frozenset({"analysis", "robot"}),
     force_modality="audio",
@@ -391,9 +382,5 @@ TASK = Task(
         Override("hands", str, "which hands strike: right, left or both (taking turns)"),
     ),
     variation_type=PlayDrumVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=DrumJudge, oracle=oracle),
+    judge=DrumJudge,
 )

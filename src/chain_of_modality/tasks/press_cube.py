@@ -45,13 +45,11 @@ from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
-    RobotTask,
-    Task,
     Variation,
     VariationError,
     choose_int,
     choose_str,
-    task_name,
+    module_task,
 )
 from chain_of_modality.tiers import force_tier
 
@@ -235,7 +233,7 @@ def trial_variation(
     """
     del unseen  # the cubes have no unseen kinds
     model = get_robot(robot)
-    model.require_arms(variation.arms, task_name(__name__))
+    model.require_arms(variation.arms, TASK.name)
     for _ in range(_LAYOUT_TRIES):
         positions = _place_by_arm(rng, variation.arms, model.base_discs)
         if positions is not None:
@@ -326,8 +324,8 @@ def oracle(variation: PressCubeVariation) -> str:
     return "\n".join(lines) + "\n"
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="press 2-4 coloured cubes in order, each with its own force (light, medium or firm)",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -338,9 +336,5 @@ TASK = Task(
         Override("arm", str, "which hand presses: right, left or nearest (the one on the cube's side)"),
     ),
     variation_type=PressCubeVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=PressJudge, oracle=oracle),
+    judge=PressJudge,
 )

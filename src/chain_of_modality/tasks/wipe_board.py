@@ -48,16 +48,7 @@ from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.kinematics import minimum_jerk
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    choose_str,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_str, module_task
 
 if TYPE_CHECKING:
     from chain_of_modality.robot.sim import Simulation
@@ -494,7 +485,7 @@ def trial_variation(
         MissingArmError: the robot lacks the wiping arm.
     """
     model = get_robot(robot)
-    model.require_arms((variation.arm,), task_name(__name__))
+    model.require_arms((variation.arm,), TASK.name)
     lanes = len(variation.wipe_forces) // variation.passes
     s = mirror(variation.arm)
     board = (round(s * float(rng.uniform(0.03, 0.05)), 4), round(float(rng.uniform(0.57, 0.6)), 4))
@@ -626,8 +617,8 @@ def oracle(variation: WipeBoardVariation) -> str:
     return "\n".join(lines) + "\n"
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="wipe a red or blue marker drawing off a whiteboard with an eraser, pressing hard enough",
     tags=frozenset({"robot"}),
     force_modality="emg",
@@ -644,9 +635,5 @@ TASK = Task(
         Override("arm", str, "the wiping arm: left or right"),
     ),
     variation_type=WipeBoardVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=InkJudge, oracle=oracle),
+    judge=InkJudge,
 )
