@@ -264,6 +264,18 @@ def add_distractors(spec: mujoco.MjSpec, distractors: Sequence[Distractor]) -> N
             )
 
 
+def add_block(
+    spec: mujoco.MjSpec, name: str, xy: Sequence[float], geom: str, half: Sequence[float], **options
+) -> mujoco.MjsBody:
+    """A static body ``name`` on the table top at ``xy`` [m]: a box geom ``geom`` of half extents ``half``.
+
+    ``options`` are the box geom's other attributes (rgba, mass, ...); the body is returned for more geoms.
+    """
+    body = spec.worldbody.add_body(name=name, pos=[*xy, TABLE_TOP_Z])
+    body.add_geom(name=geom, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=[0, 0, half[2]], **options)
+    return body
+
+
 def _rest_zones() -> list[tuple[float, float, float]]:
     """(x, y, radius) discs of the resting hands with their fingers, which pointing forward and inwards."""
     inward, forward, radius = _REST_KEEP_OUT

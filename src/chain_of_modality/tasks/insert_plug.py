@@ -267,18 +267,8 @@ def add_objects(spec: mujoco.MjSpec, variation: InsertPlugVariation) -> None:
         conaffinity=0,
     )
 
-    bx, by = variation.box_xy
-    box = spec.worldbody.add_body(name="box", pos=[bx, by, scene.TABLE_TOP_Z])
-    box.add_geom(
-        name="box_body",
-        type=box_geom,
-        size=list(BOX_HALF),
-        pos=[0, 0, BOX_HALF[2]],
-        rgba=_CARDBOARD,
-        mass=0.3,
-        solref=list(_CARDBOARD_SOLREF),
-        priority=2,
-    )
+    options = {"rgba": _CARDBOARD, "mass": 0.3, "solref": list(_CARDBOARD_SOLREF), "priority": 2}
+    box = scene.add_block(spec, "box", variation.box_xy, "box_body", BOX_HALF, **options)
     box.add_geom(
         name="box_tape",
         type=box_geom,

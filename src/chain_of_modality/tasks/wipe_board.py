@@ -160,10 +160,7 @@ def sample_variation(
         round(board[0] + s * (BOARD_HALF[0] + 0.07), 4),
         round(board[1] - 0.08 + float(rng.uniform(0, 0.08)), 4),
     )
-    pen = (
-        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
-        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
-    )
+    pen = _pen_beside(board, s, rng)
     rotation = round(float(rng.uniform(-0.5, 0.5)), 4)
     passes = 1 if rng.random() < 0.6 else 2
     n_strokes = passes * len(_lanes(_ink_points(shape, size, rotation, centre)))
@@ -189,6 +186,14 @@ def sample_variation(
     )
 
 
+def _pen_beside(board: tuple[float, float], s: float, rng: np.random.Generator) -> tuple[float, float]:
+    """(x, y) [m] of the pen, beyond the board's edge away from the wiping arm (``s``: its ``mirror``)."""
+    return (
+        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
+        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
+    )
+
+
 def ink_segments(variation: WipeBoardVariation) -> list[tuple[float, float, float, float]]:
     """The drawing as short straight strokes: (x, y) of the middle [m], half length [m], heading [rad]."""
     segments = []
@@ -207,15 +212,8 @@ def lane_count(variation: WipeBoardVariation) -> int:
 def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
     """Add the board with the drawing, the eraser and the pen (and the distractors)."""
     box = mujoco.mjtGeom.mjGEOM_BOX
-    bx, by = variation.board_xy
-    board = spec.worldbody.add_body(name="board", pos=[bx, by, scene.TABLE_TOP_Z])
-    board.add_geom(
-        name="board_surface",
-        type=box,
-        size=list(BOARD_HALF),
-        pos=[0, 0, BOARD_HALF[2]],
-        rgba=[0.97, 0.97, 0.96, 1],
-        mass=0.8,
+    board = scene.add_block(
+        spec, "board", variation.board_xy, "board_surface", BOARD_HALF, rgba=[0.97, 0.97, 0.96, 1], mass=0.8
     )
     for k, (dx, dy, hx, hy) in enumerate(
         (
@@ -509,10 +507,7 @@ def trial_variation(
         round(s * float(rng.uniform(0.13, 0.2)), 4),
         round(float(rng.uniform(0.36, board[1] - BOARD_HALF[1] - ERASER_HALF[1] - 0.015)), 4),
     )
-    pen = (
-        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
-        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
-    )
+    pen = _pen_beside(board, s, rng)
     footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *model.base_discs]
     return dataclasses.replace(
         variation,
