@@ -276,6 +276,23 @@ def add_block(
     return body
 
 
+def add_capsule(
+    body: mujoco.MjsBody, name: str, fromto: Sequence[float], radius: float, rgba: Sequence[float], **options
+) -> None:
+    """A capsule geom of ``radius`` [m] along ``fromto`` (x, y, z from, x, y, z to) [m], in ``body``'s frame.
+
+    ``options`` are the geom's other attributes (mass, contype, ...).
+    """
+    body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=list(fromto),
+        size=[radius, 0, 0],
+        rgba=list(rgba),
+        **options,
+    )
+
+
 def _rest_zones() -> list[tuple[float, float, float]]:
     """(x, y, radius) discs of the resting hands with their fingers, which pointing forward and inwards."""
     inward, forward, radius = _REST_KEEP_OUT

@@ -13,7 +13,7 @@ import difflib
 import sys
 import types
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -225,6 +225,11 @@ def module_task(
         robot=robot,
         **about,
     )
+
+
+def skill_program(skill: str, calls: Iterable[str]) -> str:
+    """An oracle's text: the import of ``skill`` from ``skills``, then one call a line."""
+    return "\n".join([f"from skills import {skill}", *calls]) + "\n"
 
 
 def choose_int(name: str, value: int | None, low: int, high: int, rng: np.random.Generator) -> int:

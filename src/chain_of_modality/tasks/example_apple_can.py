@@ -125,14 +125,8 @@ def add_objects(spec: mujoco.MjSpec, variation: AppleCanVariation) -> None:
         rgba=list(variation.apple_rgba),
         mass=0.18,
     )
-    apple.add_geom(
-        name="apple_stem",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0, 0, APPLE_RADIUS * 0.8, 0.004, 0, APPLE_RADIUS * 1.15],
-        size=[0.0025, 0, 0],
-        rgba=[0.35, 0.22, 0.1, 1],
-        mass=0.001,
-    )
+    stem = [0, 0, APPLE_RADIUS * 0.8, 0.004, 0, APPLE_RADIUS * 1.15]
+    scene.add_capsule(apple, "apple_stem", stem, 0.0025, [0.35, 0.22, 0.1, 1], mass=0.001)
     apple.add_geom(
         name="apple_leaf",
         type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,

@@ -257,15 +257,8 @@ def add_objects(spec: mujoco.MjSpec, variation: InsertPlugVariation) -> None:
             size=[0.004, 0, 0],
         )
         _add_latch(strip, k, x)
-    strip.add_geom(
-        name="power_strip_cable",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[-STRIP_HALF[0], 0, 0.006, -STRIP_HALF[0] - 0.12, 0.05, 0.006],
-        size=[0.004, 0, 0],
-        rgba=_WHITE,
-        contype=0,
-        conaffinity=0,
-    )
+    cable = [-STRIP_HALF[0], 0, 0.006, -STRIP_HALF[0] - 0.12, 0.05, 0.006]
+    scene.add_capsule(strip, "power_strip_cable", cable, 0.004, _WHITE, contype=0, conaffinity=0)
 
     options = {"rgba": _CARDBOARD, "mass": 0.3, "solref": list(_CARDBOARD_SOLREF), "priority": 2}
     box = scene.add_block(spec, "box", variation.box_xy, "box_body", BOX_HALF, **options)
@@ -312,14 +305,8 @@ def add_objects(spec: mujoco.MjSpec, variation: InsertPlugVariation) -> None:
             priority=1,
         )
     plug.add_site(name="plug_tip", pos=[0, PLUG_HALF[1] + PRONG_LENGTH, 0], size=[0.003, 0, 0], group=4)
-    plug.add_geom(
-        name="plug_cable",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0, -PLUG_HALF[1], 0, 0, -PLUG_HALF[1] - _CABLE_STUB, 0],
-        size=[0.0045, 0, 0],
-        rgba=list(variation.plug_rgba),
-        mass=0.002,
-    )
+    cable = [0, -PLUG_HALF[1], 0, 0, -PLUG_HALF[1] - _CABLE_STUB, 0]
+    scene.add_capsule(plug, "plug_cable", cable, 0.0045, variation.plug_rgba, mass=0.002)
     scene.add_distractors(spec, variation.distractors)
 
 

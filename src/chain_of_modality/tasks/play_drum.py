@@ -45,7 +45,15 @@ from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_str, module_task
+from chain_of_modality.tasks.base import (
+    Outcome,
+    Override,
+    Variation,
+    VariationError,
+    choose_str,
+    module_task,
+    skill_program,
+)
 
 BEAT_LENGTHS = (2, 8)
 """Fewest and most hits of a beat."""
@@ -103,7 +111,7 @@ def sample_variation(
     """A random drum scene and beat.
 
     Args:
-        rng: random source.
+        rng: draws the beat, the hands, the tempo, the drum and its place.
         beat: the beat as L/S letters (e.g. ``"LSSL"``); None draws 2-8 mixed hits.
         hands: ``"right"``, ``"left"`` or ``"both"`` (taking turns, right first).
 
@@ -357,12 +365,10 @@ class DrumJudge:
 
 def oracle(variation: PlayDrumVariation) -> str:
     """One Hit per beat letter, in order, by its hand, with its force."""
-    lines = ["from skills import Hit"]
-    lines += [
-        f"Hit({arm!r}, 'drum', {force:g})  # {letter}"
-        for arm, force, letter in zip(variation.arms, variation.forces, variation.beat, strict=True)
-    ]
-    return "\n".join(lines) + "\n"
+    hits = zip(variation.arms, variation.forces, variation.beat, strict=True)
+    return skill_program(
+        "Hit", (f"Hit({arm!r}, 'drum', {force:g})  # {letter}" for arm, force, letter in hits)
+    )
 
 
 def _default_mode(rng: np.random.Generator) -> str:

@@ -50,6 +50,7 @@ from chain_of_modality.tasks.base import (
     choose_int,
     choose_str,
     module_task,
+    skill_program,
 )
 from chain_of_modality.tiers import force_tier
 
@@ -316,12 +317,10 @@ class PressJudge:
 
 def oracle(variation: PressCubeVariation) -> str:
     """One Press per cube, in order, by its hand, with its force."""
-    lines = ["from skills import Press"]
-    lines += [
-        f"Press({arm!r}, '{colour}_cube', {force:g})"
-        for colour, force, arm in zip(variation.cubes, variation.forces, variation.arms, strict=True)
-    ]
-    return "\n".join(lines) + "\n"
+    presses = zip(variation.cubes, variation.forces, variation.arms, strict=True)
+    return skill_program(
+        "Press", (f"Press({arm!r}, '{colour}_cube', {force:g})" for colour, force, arm in presses)
+    )
 
 
 TASK = module_task(

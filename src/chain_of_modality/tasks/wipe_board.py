@@ -272,22 +272,10 @@ def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
     mx, my = variation.marker_xy
     pen = spec.worldbody.add_body(name="marker", pos=[mx, my, 0.009], quat=scene.yaw_quat(1.4))
     pen.add_freejoint(name="marker_free")
-    pen.add_geom(
-        name="marker_barrel",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[-0.055, 0, 0, 0.03, 0, 0],
-        size=[0.009, 0, 0],
-        rgba=[0.95, 0.95, 0.95, 1],
-        mass=0.015,
+    scene.add_capsule(
+        pen, "marker_barrel", [-0.055, 0, 0, 0.03, 0, 0], 0.009, [0.95, 0.95, 0.95, 1], mass=0.015
     )
-    pen.add_geom(
-        name="marker_cap",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0.03, 0, 0, 0.06, 0, 0],
-        size=[0.0095, 0, 0],
-        rgba=rgba,
-        mass=0.003,
-    )
+    scene.add_capsule(pen, "marker_cap", [0.03, 0, 0, 0.06, 0, 0], 0.0095, rgba, mass=0.003)
     scene.add_distractors(spec, variation.distractors)
 
 
@@ -512,13 +500,13 @@ def trial_variation(
     return dataclasses.replace(
         variation,
         marker=choose_str("marker", None, tuple(MARKERS), rng),  # type: ignore[arg-type]
+        board_xy=board,
+        eraser_xy=eraser,
+        marker_xy=pen,
         shape=shape,
         size=size,
         rotation=rotation,
         centre=centre,
-        board_xy=board,
-        eraser_xy=eraser,
-        marker_xy=pen,
         distractors=scene.sample_distractors(rng, footprint),
     )
 
