@@ -38,7 +38,7 @@ from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import Task, Variation, task_name
+from chain_of_modality.tasks.base import Variation, module_task
 
 APPLE_RADIUS = 0.038
 """[m]."""
@@ -124,14 +124,8 @@ def add_objects(spec: mujoco.MjSpec, variation: AppleCanVariation) -> None:
         rgba=list(variation.apple_rgba),
         mass=0.18,
     )
-    apple.add_geom(
-        name="apple_stem",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0, 0, APPLE_RADIUS * 0.8, 0.004, 0, APPLE_RADIUS * 1.15],
-        size=[0.0025, 0, 0],
-        rgba=[0.35, 0.22, 0.1, 1],
-        mass=0.001,
-    )
+    stem = [0, 0, APPLE_RADIUS * 0.8, 0.004, 0, APPLE_RADIUS * 1.15]
+    scene.add_capsule(apple, "apple_stem", stem, 0.0025, [0.35, 0.22, 0.1, 1], mass=0.001)
     apple.add_geom(
         name="apple_leaf",
         type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
@@ -244,8 +238,8 @@ def perform(variation: AppleCanVariation, rng: np.random.Generator) -> Performan
     return script.finish(plan)
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="the prompts' example: press an apple, turn a can, press the can (no test task's objects)",
     tags=frozenset({"prompt_example"}),
     force_modality="emg",
@@ -253,8 +247,4 @@ TASK = Task(
     aliases={"apple": ("fruit",), "can": ("tin_can", "soda_can", "drink_can", "cylinder")},
     overrides=(),
     variation_type=AppleCanVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
 )

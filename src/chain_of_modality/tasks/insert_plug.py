@@ -58,21 +58,14 @@ import numpy as np
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS, Arm
 from chain_of_modality.robot.insert import INSERT_NEWTONS_PER_UNIT
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.kinematics import axis_angle, euler_matrix
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, module_task
 
 PLUG_HALF = (0.012, 0.045, 0.025)
 """Half extents of the plug's body [m] (x across, y along: the prongs leave its +y face, z up)."""
@@ -263,28 +256,11 @@ def add_objects(spec: mujoco.MjSpec, variation: InsertPlugVariation) -> None:
             size=[0.004, 0, 0],
         )
         _add_latch(strip, k, x)
-    strip.add_geom(
-        name="power_strip_cable",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[-STRIP_HALF[0], 0, 0.006, -STRIP_HALF[0] - 0.12, 0.05, 0.006],
-        size=[0.004, 0, 0],
-        rgba=_WHITE,
-        contype=0,
-        conaffinity=0,
-    )
+    cable = [-STRIP_HALF[0], 0, 0.006, -STRIP_HALF[0] - 0.12, 0.05, 0.006]
+    scene.add_capsule(strip, "power_strip_cable", cable, 0.004, _WHITE, contype=0, conaffinity=0)
 
-    bx, by = variation.box_xy
-    box = spec.worldbody.add_body(name="box", pos=[bx, by, scene.TABLE_TOP_Z])
-    box.add_geom(
-        name="box_body",
-        type=box_geom,
-        size=list(BOX_HALF),
-        pos=[0, 0, BOX_HALF[2]],
-        rgba=_CARDBOARD,
-        mass=0.3,
-        solref=list(_CARDBOARD_SOLREF),
-        priority=2,
-    )
+    options = {"rgba": _CARDBOARD, "mass": 0.3, "solref": list(_CARDBOARD_SOLREF), "priority": 2}
+    box = scene.add_block(spec, "box", variation.box_xy, "box_body", BOX_HALF, **options)
     box.add_geom(
         name="box_tape",
         type=box_geom,
@@ -328,14 +304,8 @@ def add_objects(spec: mujoco.MjSpec, variation: InsertPlugVariation) -> None:
             priority=1,
         )
     plug.add_site(name="plug_tip", pos=[0, PLUG_HALF[1] + PRONG_LENGTH, 0], size=[0.003, 0, 0], group=4)
-    plug.add_geom(
-        name="plug_cable",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0, -PLUG_HALF[1], 0, 0, -PLUG_HALF[1] - _CABLE_STUB, 0],
-        size=[0.0045, 0, 0],
-        rgba=list(variation.plug_rgba),
-        mass=0.002,
-    )
+    cable = [0, -PLUG_HALF[1], 0, 0, -PLUG_HALF[1] - _CABLE_STUB, 0]
+    scene.add_capsule(plug, "plug_cable", cable, 0.0045, variation.plug_rgba, mass=0.002)
     scene.add_distractors(spec, variation.distractors)
 
 
@@ -505,10 +475,15 @@ def reference() -> InsertPlugVariation:
 
 
 def trial_variation(
-    variation: InsertPlugVariation, rng: np.random.Generator, unseen: bool
+    variation: InsertPlugVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> InsertPlugVariation:
-    """The same arm and forces; plug, box and strip placed anew on that arm's side, no distractors."""
+    """The same arm and forces; plug, box and strip placed anew on that arm's side, no distractors.
+
+    Raises:
+        MissingArmError: ``robot`` lacks the arm.
+    """
     del unseen  # the plug has no unseen kinds
+    get_robot(robot).require_arms((variation.arm,), TASK.name)
     plug, yaw, strip, box = _layout(rng, variation.arm)
     return replace(
         variation,
@@ -572,8 +547,8 @@ def oracle(variation: InsertPlugVariation) -> str:
     )
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="grasp a plug lightly, square it in the hand on a box, grasp it firmly and insert it",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -585,9 +560,5 @@ TASK = Task(
     },
     overrides=(Override("arm", str, "the arm that does it: left or right"),),
     variation_type=InsertPlugVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=PlugJudge, oracle=oracle),
+    judge=PlugJudge,
 )

@@ -57,21 +57,13 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS, Arm
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    choose_int,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_int, module_task
 
 THREAD_PITCH = 0.004
 """Rise of the cap per turn of the thread [m]."""
@@ -408,11 +400,17 @@ def reference() -> OpenBottleVariation:
 
 
 def trial_variation(
-    variation: OpenBottleVariation, rng: np.random.Generator, unseen: bool
+    variation: OpenBottleVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> OpenBottleVariation:
-    """The same twists, angle, grips and arms; a new bottle place (and type if ``unseen``)."""
+    """The same twists, angle, grips and arms; a new bottle place (and type if ``unseen``).
+
+    Raises:
+        MissingArmError: the robot lacks the holding or the twisting arm.
+    """
+    model = get_robot(robot)
+    model.require_arms((variation.holding_arm, variation.twisting_arm), TASK.name)
     bottle = int(rng.integers(SEEN_BOTTLE + 1, len(BOTTLE_TYPES))) if unseen else SEEN_BOTTLE
-    taken = list(scene.ROBOT_BASE_DISCS)
+    taken = list(model.base_discs)
     region = (_TRIAL_X[variation.twisting_arm], _TRIAL_Y)
     ((x, y),) = scene.sample_positions(rng, [_BOTTLE_FOOTPRINT], region, taken)
     distractors = scene.sample_distractors(rng, [*taken, (x, y, _BOTTLE_FOOTPRINT + 0.05)])
@@ -611,8 +609,8 @@ def _add_cap(cap: mujoco.MjsBody, kind: BottleType) -> None:
     )
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="hold a bottle with one hand and twist its cap off with the other, in 1-5 twists",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -628,9 +626,5 @@ TASK = Task(
         Override("holding_arm", str, "arm that holds the bottle: left or right (the other twists)"),
     ),
     variation_type=OpenBottleVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=OpenJudge, oracle=oracle),
+    judge=OpenJudge,
 )

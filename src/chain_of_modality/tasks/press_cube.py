@@ -36,6 +36,7 @@ import numpy as np
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import Arm
 from chain_of_modality.robot.contact import PRESS_NEWTONS
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
@@ -44,13 +45,12 @@ from chain_of_modality.sim.scene import Distractor
 from chain_of_modality.tasks.base import (
     Outcome,
     Override,
-    RobotTask,
-    Task,
     Variation,
     VariationError,
     choose_int,
     choose_str,
-    task_name,
+    module_task,
+    skill_program,
 )
 from chain_of_modality.tiers import force_tier
 
@@ -225,12 +225,18 @@ def reference() -> PressCubeVariation:
 
 
 def trial_variation(
-    variation: PressCubeVariation, rng: np.random.Generator, unseen: bool
+    variation: PressCubeVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> PressCubeVariation:
-    """The same cubes, order, forces and hands; each cube placed anew where its arm reaches."""
+    """The same cubes, order, forces and hands; each cube placed anew where its arm of ``robot`` reaches.
+
+    Raises:
+        MissingArmError: the robot lacks an arm that presses.
+    """
     del unseen  # the cubes have no unseen kinds
+    model = get_robot(robot)
+    model.require_arms(variation.arms, TASK.name)
     for _ in range(_LAYOUT_TRIES):
-        positions = _place_by_arm(rng, variation.arms)
+        positions = _place_by_arm(rng, variation.arms, model.base_discs)
         if positions is not None:
             break
     else:
@@ -240,9 +246,9 @@ def trial_variation(
     )
 
 
-def _place_by_arm(rng: np.random.Generator, arms) -> list[tuple[float, float]] | None:
-    """One cube after the other, each where its arm reaches; None if a cube finds no room."""
-    taken = list(scene.ROBOT_BASE_DISCS)
+def _place_by_arm(rng: np.random.Generator, arms, bases) -> list[tuple[float, float]] | None:
+    """One cube after the other, each where its arm reaches, clear of ``bases``; None if one finds no room."""
+    taken = list(bases)
     positions = []
     for arm in arms:
         try:
@@ -311,16 +317,14 @@ class PressJudge:
 
 def oracle(variation: PressCubeVariation) -> str:
     """One Press per cube, in order, by its hand, with its force."""
-    lines = ["from skills import Press"]
-    lines += [
-        f"Press({arm!r}, '{colour}_cube', {force:g})"
-        for colour, force, arm in zip(variation.cubes, variation.forces, variation.arms, strict=True)
-    ]
-    return "\n".join(lines) + "\n"
+    presses = zip(variation.cubes, variation.forces, variation.arms, strict=True)
+    return skill_program(
+        "Press", (f"Press({arm!r}, '{colour}_cube', {force:g})" for colour, force, arm in presses)
+    )
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="press 2-4 coloured cubes in order, each with its own force (light, medium or firm)",
     tags=frozenset({"analysis", "robot"}),
     force_modality="emg",
@@ -331,9 +335,5 @@ TASK = Task(
         Override("arm", str, "which hand presses: right, left or nearest (the one on the cube's side)"),
     ),
     variation_type=PressCubeVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=PressJudge, oracle=oracle),
+    judge=PressJudge,
 )

@@ -41,22 +41,14 @@ import numpy as np
 
 from chain_of_modality.plan import Step, TaskPlan
 from chain_of_modality.plan.skills import ARMS, Arm
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.sim import scene
 from chain_of_modality.sim.choreography import Pose, Script, force_in_tier
 from chain_of_modality.sim.demonstrator import mirror
 from chain_of_modality.sim.kinematics import minimum_jerk
 from chain_of_modality.sim.performance import Performance
 from chain_of_modality.sim.scene import Distractor
-from chain_of_modality.tasks.base import (
-    Outcome,
-    Override,
-    RobotTask,
-    Task,
-    Variation,
-    VariationError,
-    choose_str,
-    task_name,
-)
+from chain_of_modality.tasks.base import Outcome, Override, Variation, VariationError, choose_str, module_task
 
 if TYPE_CHECKING:
     from chain_of_modality.robot.sim import Simulation
@@ -168,10 +160,7 @@ def sample_variation(
         round(board[0] + s * (BOARD_HALF[0] + 0.07), 4),
         round(board[1] - 0.08 + float(rng.uniform(0, 0.08)), 4),
     )
-    pen = (
-        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
-        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
-    )
+    pen = _pen_beside(board, s, rng)
     rotation = round(float(rng.uniform(-0.5, 0.5)), 4)
     passes = 1 if rng.random() < 0.6 else 2
     n_strokes = passes * len(_lanes(_ink_points(shape, size, rotation, centre)))
@@ -197,6 +186,14 @@ def sample_variation(
     )
 
 
+def _pen_beside(board: tuple[float, float], s: float, rng: np.random.Generator) -> tuple[float, float]:
+    """(x, y) [m] of the pen, beyond the board's edge away from the wiping arm (``s``: its ``mirror``)."""
+    return (
+        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
+        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
+    )
+
+
 def ink_segments(variation: WipeBoardVariation) -> list[tuple[float, float, float, float]]:
     """The drawing as short straight strokes: (x, y) of the middle [m], half length [m], heading [rad]."""
     segments = []
@@ -215,15 +212,8 @@ def lane_count(variation: WipeBoardVariation) -> int:
 def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
     """Add the board with the drawing, the eraser and the pen (and the distractors)."""
     box = mujoco.mjtGeom.mjGEOM_BOX
-    bx, by = variation.board_xy
-    board = spec.worldbody.add_body(name="board", pos=[bx, by, scene.TABLE_TOP_Z])
-    board.add_geom(
-        name="board_surface",
-        type=box,
-        size=list(BOARD_HALF),
-        pos=[0, 0, BOARD_HALF[2]],
-        rgba=[0.97, 0.97, 0.96, 1],
-        mass=0.8,
+    board = scene.add_block(
+        spec, "board", variation.board_xy, "board_surface", BOARD_HALF, rgba=[0.97, 0.97, 0.96, 1], mass=0.8
     )
     for k, (dx, dy, hx, hy) in enumerate(
         (
@@ -282,22 +272,10 @@ def add_objects(spec: mujoco.MjSpec, variation: WipeBoardVariation) -> None:
     mx, my = variation.marker_xy
     pen = spec.worldbody.add_body(name="marker", pos=[mx, my, 0.009], quat=scene.yaw_quat(1.4))
     pen.add_freejoint(name="marker_free")
-    pen.add_geom(
-        name="marker_barrel",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[-0.055, 0, 0, 0.03, 0, 0],
-        size=[0.009, 0, 0],
-        rgba=[0.95, 0.95, 0.95, 1],
-        mass=0.015,
+    scene.add_capsule(
+        pen, "marker_barrel", [-0.055, 0, 0, 0.03, 0, 0], 0.009, [0.95, 0.95, 0.95, 1], mass=0.015
     )
-    pen.add_geom(
-        name="marker_cap",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[0.03, 0, 0, 0.06, 0, 0],
-        size=[0.0095, 0, 0],
-        rgba=rgba,
-        mass=0.003,
-    )
+    scene.add_capsule(pen, "marker_cap", [0.03, 0, 0, 0.06, 0, 0], 0.0095, rgba, mass=0.003)
     scene.add_distractors(spec, variation.distractors)
 
 
@@ -481,14 +459,19 @@ def reference() -> WipeBoardVariation:
 
 
 def trial_variation(
-    variation: WipeBoardVariation, rng: np.random.Generator, unseen: bool
+    variation: WipeBoardVariation, rng: np.random.Generator, unseen: bool, robot: str = DEFAULT_ROBOT
 ) -> WipeBoardVariation:
     """A new drawing (shape, colour, place) as many lanes deep, the board and eraser moved.
 
     The strokes' forces, count and directions, the grip and the arm are kept; the drawing is
     redrawn until it needs the same number of lanes. ``unseen`` changes nothing: every drawing is
-    of the same kind.
+    of the same kind. The distractors keep clear of ``robot``'s bases.
+
+    Raises:
+        MissingArmError: the robot lacks the wiping arm.
     """
+    model = get_robot(robot)
+    model.require_arms((variation.arm,), TASK.name)
     lanes = len(variation.wipe_forces) // variation.passes
     s = mirror(variation.arm)
     board = (round(s * float(rng.uniform(0.03, 0.05)), 4), round(float(rng.uniform(0.57, 0.6)), 4))
@@ -512,21 +495,18 @@ def trial_variation(
         round(s * float(rng.uniform(0.13, 0.2)), 4),
         round(float(rng.uniform(0.36, board[1] - BOARD_HALF[1] - ERASER_HALF[1] - 0.015)), 4),
     )
-    pen = (
-        round(board[0] - s * (BOARD_HALF[0] + 0.05), 4),
-        round(board[1] + float(rng.uniform(-0.05, 0.05)), 4),
-    )
-    footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *scene.ROBOT_BASE_DISCS]
+    pen = _pen_beside(board, s, rng)
+    footprint = [(*board, 0.25), (*eraser, 0.07), (*pen, 0.07), *model.base_discs]
     return dataclasses.replace(
         variation,
         marker=choose_str("marker", None, tuple(MARKERS), rng),  # type: ignore[arg-type]
+        board_xy=board,
+        eraser_xy=eraser,
+        marker_xy=pen,
         shape=shape,
         size=size,
         rotation=rotation,
         centre=centre,
-        board_xy=board,
-        eraser_xy=eraser,
-        marker_xy=pen,
         distractors=scene.sample_distractors(rng, footprint),
     )
 
@@ -620,8 +600,8 @@ def oracle(variation: WipeBoardVariation) -> str:
     return "\n".join(lines) + "\n"
 
 
-TASK = Task(
-    name=task_name(__name__),
+TASK = module_task(
+    __name__,
     summary="wipe a red or blue marker drawing off a whiteboard with an eraser, pressing hard enough",
     tags=frozenset({"robot"}),
     force_modality="emg",
@@ -638,9 +618,5 @@ TASK = Task(
         Override("arm", str, "the wiping arm: left or right"),
     ),
     variation_type=WipeBoardVariation,
-    sample_variation=sample_variation,
-    add_objects=add_objects,
-    ground_truth_plan=ground_truth_plan,
-    perform=perform,
-    robot=RobotTask(reference=reference, trial_variation=trial_variation, judge=InkJudge, oracle=oracle),
+    judge=InkJudge,
 )
