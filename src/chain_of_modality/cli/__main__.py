@@ -1,0 +1,5 @@
+"""``python -m chain_of_modality.cli``: the ``com`` command."""
+
+from chain_of_modality.cli.app import main
+
+main()

@@ -1,0 +1,152 @@
+"""Commands on the robot: print an ``oracle`` program, ``execute`` a program, ``run`` a demo end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from chain_of_modality.cli.options import (
+    BaseUrlOption,
+    FindVlmOption,
+    JsonLastOption,
+    NoCacheOption,
+    TimeoutOption,
+    VlmOption,
+    backend_for,
+    default_cache,
+    print_analysis,
+    stderr,
+    stdout,
+)
+from chain_of_modality.reasoning import BUILTIN
+from chain_of_modality.robot.robots import DEFAULT_ROBOT
+
+RobotOption = Annotated[str, typer.Option("--robot", help="Robot to run on.")]
+TrialsOption = Annotated[int, typer.Option("--trials", min=1, help="Randomised scenes to run in.")]
+SceneSeedOption = Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")]
+UnseenOption = Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")]
+
+
+def oracle(task: Annotated[str, typer.Argument(help="Task whose hand-written program to print.")]) -> None:
+    """Print a task's hand-written oracle program for its reference scene (a program for com execute)."""
+    from chain_of_modality.tasks import get_task
+    from chain_of_modality.trials import robot_task
+
+    side = robot_task(get_task(task))
+    print(side.oracle(side.reference()), end="")
+
+
+def _find_model(spec: str | None, base_url: str | None):
+    """``--find-vlm``'s model as the sandbox's child rebuilds it, with the shared reply cache."""
+    from chain_of_modality.trials import FindModel
+
+    return None if spec is None else FindModel(spec, base_url, str(default_cache()))
+
+
+def _trial_progress(total: int):
+    """A progress bar over trials and the callback that advances it, one line per finished trial."""
+    from rich.progress import Progress
+
+    progress = Progress(console=stderr, transient=True)
+    bar = progress.add_task("trials", total=total)
+
+    def advance(result) -> None:
+        mark = "ok  " if result.success else "FAIL"
+        progress.console.print(f"trial {result.index}: {mark} {result.detail}", markup=False)
+        progress.advance(bar)
+
+    return progress, advance
+
+
+def execute(
+    program: Annotated[Path, typer.Argument(help="The robot program (Python importing only from skills).")],
+    task: Annotated[str, typer.Option("--task", help="Task whose scene the program runs in.")],
+    robot: RobotOption = DEFAULT_ROBOT,
+    trials: TrialsOption = 1,
+    seed: SceneSeedOption = 0,
+    unseen: UnseenOption = False,
+    video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
+    find_vlm: FindVlmOption = None,
+    base_url: Annotated[str | None, typer.Option("--base-url", help="Server of --find-vlm's model.")] = None,
+    as_json: JsonLastOption = False,
+) -> None:
+    """Run a program in randomised scenes of a task (in a sandbox) and print success per trial."""
+    from chain_of_modality.tasks import get_task
+    from chain_of_modality.trials import execute as run
+
+    source = program.read_text(encoding="utf-8")
+    progress, advance = _trial_progress(trials)
+    with progress:
+        report = run(
+            source,
+            get_task(task),
+            trials,
+            seed,
+            robot,
+            unseen,
+            video=video,
+            progress=advance,
+            find_model=_find_model(find_vlm, base_url),
+        )
+    if as_json:
+        print(json.dumps(report.to_json()))
+        return
+    stdout.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})")
+
+
+def run(
+    demo: Annotated[Path, typer.Argument(help="Demo folder to learn from.")],
+    task: Annotated[
+        str | None,
+        typer.Option("--task", help="Scene to run in (default: the task in the demo's synth.json)."),
+    ] = None,
+    vlm: VlmOption = BUILTIN,
+    base_url: BaseUrlOption = None,
+    robot: RobotOption = DEFAULT_ROBOT,
+    trials: TrialsOption = 1,
+    seed: SceneSeedOption = 0,
+    unseen: UnseenOption = False,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Result folder: plan, program, outcome, video.")
+    ] = None,
+    find_vlm: FindVlmOption = None,
+    no_cache: NoCacheOption = False,
+    timeout: TimeoutOption = 120.0,
+    as_json: JsonLastOption = False,
+) -> None:
+    """Learn a program from one demonstration and run it on the robot: analyse, write code, execute."""
+    from chain_of_modality.pipeline import analyse_demo, program_for, run_demo
+
+    backend = backend_for(vlm, base_url, no_cache, timeout)
+
+    def analyse(path: Path):
+        with stderr.status(f"analysing {path} with {vlm}"):
+            return analyse_demo(path, backend)
+
+    progress, advance = _trial_progress(trials)
+    with progress:
+        result = run_demo(
+            demo,
+            task=task,
+            analyse=analyse,
+            write_program=lambda plan, stages: program_for(plan, stages, backend),
+            trials=trials,
+            seed=seed,
+            robot=robot,
+            unseen=unseen,
+            out=out,
+            progress=advance,
+            find_model=_find_model(find_vlm, base_url),
+        )
+    if as_json:
+        print(json.dumps(result.to_json()))
+        return
+    print_analysis(result.stages, result.plan.to_text())
+    stdout.print("[bold]== program ==[/bold]")
+    stdout.print(result.program, markup=False)
+    stdout.print(f"{result.report.successes}/{trials} trials succeeded")
+    if out is not None:
+        stderr.print(f"wrote {out}/")
