@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -13,6 +14,7 @@ from conftest import CORRUPTIONS, DATA
 
 FIST = DATA / "myo-emg" / "12345-1" / "7.txt"
 PHOTO = DATA / "hand-photos" / "two-hands-gestures.jpg"
+COMMANDS = ("inspect", "force", "hands", "score", "analyze", "synth", "codegen", "oracle", "execute", "run")
 
 
 def com(*args: str | Path) -> subprocess.CompletedProcess:
@@ -34,12 +36,83 @@ def assert_user_error(result: subprocess.CompletedProcess, *fragments: str) -> N
         assert fragment in lines[0], lines[0]
 
 
-@pytest.mark.parametrize("command", [[], ["inspect"], ["force"], ["hands"]])
-def test_every_command_explains_itself(command):
+@pytest.mark.parametrize(
+    ("command", "usage", "fragments"),
+    [
+        ([], "[OPTIONS] COMMAND [ARGS]...", ["--version", *COMMANDS]),
+        (["inspect"], "inspect [OPTIONS] {demo}", ["Show what a demo holds", "--plot", "--json"]),
+        (
+            ["force"],
+            "force [OPTIONS] {files}...",
+            [
+                "force events",
+                "--kind",
+                "<auto|emg|audio>",
+                "--channels",
+                "--rate",
+                "[default: 30.0]",
+                "--plot",
+            ],
+        ),
+        (["hands"], "hands [OPTIONS] {path}", ["MediaPipe Hands", "--out", "--mirrored", "--stride"]),
+    ],
+)
+def test_every_command_explains_itself(command, usage, fragments):
     result = com(*command, "--help")
-    assert result.returncode == 0
-    assert "Usage" in result.stdout
-    assert len(result.stdout) > 200
+    assert result.returncode == 0, result.stderr
+    assert "Usage: " in result.stdout and usage in result.stdout
+    for fragment in fragments:
+        assert fragment in result.stdout, fragment
+
+
+def test_synth_help_lists_every_option_the_tasks_declare():
+    from chain_of_modality.tasks import TASKS
+
+    help_text = com("synth", "--help").stdout
+    declared = {override.name for task in TASKS.values() for override in task.overrides}
+    assert declared >= {"twists", "bottle", "unseen", "holding_arm", "beat", "hands", "cubes", "arm"}
+    for name in declared:
+        assert "--" + name.replace("_", "-") in help_text, name
+    assert "[default: medium]" in help_text and "--force-modality" in help_text
+
+
+class _Sampled(Exception):
+    """Stops ``com synth`` in the variation, before rendering anything."""
+
+
+def test_a_new_task_override_is_a_synth_option_without_a_line_in_the_cli(monkeypatch, tmp_path):
+    from typer.testing import CliRunner
+
+    from chain_of_modality.cli import app
+    from chain_of_modality.tasks import TASKS, Override
+
+    base = TASKS["example_apple_can"]
+    sampled = []
+
+    def sample_variation(rng, **overrides):
+        sampled.append(overrides)
+        raise _Sampled
+
+    task = dataclasses.replace(
+        base,
+        name="ripen_apple",
+        overrides=(Override("ripeness", int, "how ripe the apple is, 1-3"),),
+        sample_variation=sample_variation,
+    )
+    monkeypatch.setitem(TASKS, task.name, task)
+    runner = CliRunner()
+    shown = runner.invoke(app, ["synth", "--help"], env={"COLUMNS": "160"})
+    assert shown.exit_code == 0, shown.output
+    assert "--ripeness" in shown.output and "ripen_apple: how ripe the apple is, 1-3." in shown.output
+    listed = runner.invoke(app, ["synth", "--list"], env={"COLUMNS": "160"})
+    assert f"  {'--ripeness':<16}how ripe the apple is, 1-3\n" in listed.output
+    given = runner.invoke(app, ["synth", "ripen_apple", str(tmp_path / "out"), "--ripeness", "2"])
+    assert isinstance(given.exception, _Sampled), given.output
+    assert sampled == [{"ripeness": 2}]
+    wrong = runner.invoke(app, ["synth", "ripen_apple", str(tmp_path / "out"), "--twists", "2"])
+    assert "--twists does not apply to ripen_apple; its options: --ripeness" in str(wrong.exception)
+    refused = runner.invoke(app, ["synth", "open_bottle", str(tmp_path / "out"), "--ripeness", "2"])
+    assert "--ripeness does not apply to open_bottle" in str(refused.exception)
 
 
 def test_force_json_gives_one_object_a_file_with_the_six_fists(tmp_path):

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from chain_of_modality.codegen.compiler import compile_plan
 from chain_of_modality.codegen.validate import validate_program
+from chain_of_modality.plan import load_plan
 from chain_of_modality.robot.api import SKILL_NAMES
 from chain_of_modality.tasks import TASKS
 from test_cli import assert_user_error, com
@@ -81,17 +83,21 @@ def test_a_program_whose_skill_fails_is_a_failed_trial_not_a_crash(tmp_path):
     assert "the scene has no object 'unicorn'" in trial["message"]
 
 
-@pytest.mark.skipif("open_bottle" not in ROBOT_TASKS, reason="open_bottle has no robot trials yet")
 def test_run_writes_the_result_folder(tmp_path):
     out = tmp_path / "run"
     result = com("run", BOTTLE_DEMO, "--task", "open_bottle", "--out", out, "--json")
     assert result.returncode == 0, result.stderr
     document = json.loads(result.stdout.strip().splitlines()[-1])
-    assert document["trials"] == 1 and document["successes"] in (0, 1)
+    assert (document["task"], document["demo"], document["trials"]) == ("open_bottle", str(BOTTLE_DEMO), 1)
+    (trial,) = document["per_trial"]
+    assert document["successes"] == int(trial["success"])
     validate_program(document["program"], SKILL_NAMES)
-    for name in ("plan.json", "analysis.json", "program.py", "outcome.json", "robot.mp4"):
-        assert (out / name).is_file(), name
-    assert json.loads((out / "outcome.json").read_text())["program"] == (out / "program.py").read_text()
+    plan = load_plan(out / "plan.json")
+    assert plan.to_json()["steps"] == document["plan"]
+    assert document["program"] == compile_plan(plan) == (out / "program.py").read_text()
+    assert set(json.loads((out / "analysis.json").read_text())) >= {"force", "hand", "image"}
+    assert json.loads((out / "outcome.json").read_text()) == document
+    assert (out / "robot.mp4").stat().st_size > 10_000
 
 
 def test_run_without_task_or_synth_json_says_what_to_do():

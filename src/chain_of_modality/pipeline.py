@@ -17,6 +17,8 @@ from typing import Any
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import TaskPlan, save_plan
+from chain_of_modality.reasoning import BUILTIN
+from chain_of_modality.robot.robots import DEFAULT_ROBOT
 from chain_of_modality.tasks import Task, Variation, get_task
 from chain_of_modality.trials import ExecutionReport, FindModel, TrialResult, execute
 
@@ -52,10 +54,10 @@ class RunResult:
         }
 
 
-def analyse_demo(path: Path, backend: Any = "builtin") -> tuple[TaskPlan, dict[str, str]]:
+def analyse_demo(path: Path, backend: Any = BUILTIN) -> tuple[TaskPlan, dict[str, str]]:
     """A demo folder's plan and stage analyses by Chain-of-Modality (the default configuration).
 
-    ``backend`` is ``"builtin"`` or a ``VLMBackend``.
+    ``backend`` is ``BUILTIN`` or a ``VLMBackend``.
     """
     from chain_of_modality.demo.folder import load_demo
     from chain_of_modality.reasoning import AnalysisConfig, analyze
@@ -65,9 +67,9 @@ def analyse_demo(path: Path, backend: Any = "builtin") -> tuple[TaskPlan, dict[s
     return result.plan, dict(result.stages)
 
 
-def program_for(plan: TaskPlan, stages: dict[str, str], backend: Any = "builtin") -> str:
+def program_for(plan: TaskPlan, stages: dict[str, str], backend: Any = BUILTIN) -> str:
     """The program for a plan: the built-in compiler, or a model given the plan, the analyses and the API."""
-    if backend == "builtin":
+    if backend == BUILTIN:
         from chain_of_modality.codegen.compiler import compile_plan
 
         return compile_plan(plan)
@@ -102,7 +104,7 @@ def run_demo(
     write_program: Callable[[TaskPlan, dict[str, str]], str],
     trials: int = 1,
     seed: int = 0,
-    robot: str = "aloha",
+    robot: str = DEFAULT_ROBOT,
     unseen: bool = False,
     out: Path | None = None,
     progress: Callable[[TrialResult], None] | None = None,

@@ -19,7 +19,7 @@ import numpy as np
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.robot.api import SKILL_NAMES, SkillAPI
 from chain_of_modality.robot.perception import BoxSource
-from chain_of_modality.robot.robots import get_robot
+from chain_of_modality.robot.robots import DEFAULT_ROBOT, get_robot
 from chain_of_modality.robot.sim import Simulation
 from chain_of_modality.robot.video import TrialVideo
 from chain_of_modality.robot.world import Robot
@@ -53,7 +53,7 @@ def robot_task(task: Task):
 
 
 def build_robot(
-    task: Task, variation: Variation, robot: str = "aloha", box_source: BoxSource | None = None
+    task: Task, variation: Variation, robot: str = DEFAULT_ROBOT, box_source: BoxSource | None = None
 ) -> Robot:
     """The task's scene for ``variation`` with the robot in it, arms at home.
 
@@ -125,7 +125,7 @@ class FindModel:
 def make_trial(
     task: str,
     variation: Mapping[str, Any],
-    robot: str = "aloha",
+    robot: str = DEFAULT_ROBOT,
     video: str | None = None,
     find_model: Mapping[str, Any] | None = None,
 ) -> Trial:
@@ -190,7 +190,7 @@ def run_trial(
     task: Task,
     variation: Variation,
     index: int = 0,
-    robot: str = "aloha",
+    robot: str = DEFAULT_ROBOT,
     video: str | Path | None = None,
     limits: Any = None,
     find_model: FindModel | None = None,
@@ -261,7 +261,7 @@ def execute(
     task: Task,
     trials: int = 1,
     seed: int = 0,
-    robot: str = "aloha",
+    robot: str = DEFAULT_ROBOT,
     unseen: bool = False,
     base: Variation | None = None,
     video: str | Path | None = None,

@@ -28,7 +28,7 @@ from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
 from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
-from chain_of_modality.reasoning.analyze import BUILTIN
+from chain_of_modality.reasoning import BUILTIN
 from chain_of_modality.reasoning.config import MODALITY_SETS, STRATEGIES
 from chain_of_modality.vlm.base import VLMBackend
 

@@ -24,7 +24,8 @@ from chain_of_modality.bench.analysis import NOISES, demo_path, process_backend
 from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
 from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
-from chain_of_modality.reasoning.analyze import BUILTIN
+from chain_of_modality.reasoning import BUILTIN
+from chain_of_modality.robot.robots import ROBOTS
 
 KINDS = ("ours", "oracle")
 KIND_LABELS = {"ours": "Ours", "oracle": "Oracle"}
@@ -47,7 +48,7 @@ class RobotBench:
 
     Attributes:
         tasks: the tasks (with robot trials).
-        robots: the robots (``aloha``, ``kuka``).
+        robots: the robots (default: every one of ``ROBOTS``).
         trials: trial scenes a task, robot and program.
         vlm: ``builtin`` or a backend spec, for the analysis and the program.
         base_url: the server of an OpenAI-compatible backend, or None.
@@ -60,7 +61,7 @@ class RobotBench:
     """
 
     tasks: tuple[str, ...]
-    robots: tuple[str, ...] = ("aloha", "kuka")
+    robots: tuple[str, ...] = tuple(ROBOTS)
     trials: int = 20
     vlm: str = BUILTIN
     base_url: str | None = None
@@ -78,7 +79,7 @@ class RobotBench:
         for task in self.tasks:
             robot_task(get_task(task))
         if not self.robots:
-            raise BenchError("no robot given: use --robots aloha,kuka")
+            raise BenchError(f"no robot given: use --robots {','.join(ROBOTS)}")
         for robot in self.robots:
             get_robot(robot)
         if self.trials < 1:
