@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from chain_of_modality.bench.analysis import AnalysisBench, run_analysis_bench
-from chain_of_modality.bench.executor import InProcess
+from chain_of_modality.bench.analysis import AnalysisBench
+from chain_of_modality.bench.executor import InProcess, run_bench
 from chain_of_modality.bench.store import BenchError
 from chain_of_modality.demo.folder import load_demo
 from chain_of_modality.plan import TaskPlan, load_plan, score_plans
@@ -195,7 +195,7 @@ def test_a_model_run_resumed_asks_the_model_nothing_again(tmp_path, demo):
         fake.script(
             *[Answer(f"Final plan:\n{PLAN_TEXT}")] * 5
         )  # com: 3 stages and the plan; merged: the plan
-        rows = run_analysis_bench(bench, run, InProcess())
+        rows = run_bench(bench, run, InProcess())
         assert len(fake.requests) == 5
         assert {request.body.get("seed") for request in fake.requests} == {0}  # repeat 0's sampling seed
         score = score_plans(
@@ -210,10 +210,10 @@ def test_a_model_run_resumed_asks_the_model_nothing_again(tmp_path, demo):
         first = result_lines(run)
         assert [line["result"].get("calls") for line in first[1:]] == [4, 1]
 
-        assert run_analysis_bench(bench, run, InProcess()) == rows  # nothing left to run
+        assert run_bench(bench, run, InProcess()) == rows  # nothing left to run
         demo_line = (run / "results.jsonl").read_text().splitlines()[0]
         (run / "results.jsonl").write_text(demo_line + '\n{"key": {"unit": "analysis"')  # results lost
-        assert run_analysis_bench(bench, run, InProcess()) == rows
+        assert run_bench(bench, run, InProcess()) == rows
         assert len(fake.requests) == 5  # the redone analyses were answered by the cache
         redone = result_lines(run)[1:]
         assert [(line["result"]["calls"], line["result"]["cache_hits"]) for line in redone] == [
@@ -235,7 +235,7 @@ def test_a_plan_the_model_never_writes_scores_zero_and_keeps_the_error(tmp_path,
             base_url=fake.base_url,
         )
         fake.script(*[Answer("The person opens a bottle.")] * 3)  # the request and two re-asks: no plan
-        (row, average) = run_analysis_bench(bench, run, InProcess())
+        (row, average) = run_bench(bench, run, InProcess())
     assert (
         (row.accuracy, row.similarity, row.n)
         == (average.accuracy, average.similarity, average.n)

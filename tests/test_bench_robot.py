@@ -7,8 +7,8 @@ import shutil
 
 import pytest
 
-from chain_of_modality.bench.executor import InProcess
-from chain_of_modality.bench.robot import RobotBench, run_robot_bench
+from chain_of_modality.bench.executor import InProcess, run_bench
+from chain_of_modality.bench.robot import RobotBench
 from chain_of_modality.bench.store import BenchError
 from chain_of_modality.synth.generate import SynthOptions, demo_folder_name, generate_demo
 
@@ -24,7 +24,7 @@ def run(tmp_path_factory):
     generate_demo(TASK, demo, seed=0, options=options)
     bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=2)
     with InProcess() as executor:
-        rows = run_robot_bench(bench, root, executor)
+        rows = run_bench(bench, root, executor)
     return root, bench, rows
 
 
@@ -46,7 +46,7 @@ def test_a_rerun_resumes_without_running_anything_again(run):
     root, bench, rows = run
     lines = (root / "results.jsonl").read_text().splitlines()
     with InProcess() as executor:
-        again = run_robot_bench(bench, root, executor)
+        again = run_bench(bench, root, executor)
     assert again == rows
     assert (root / "results.jsonl").read_text().splitlines() == lines
 
@@ -54,7 +54,7 @@ def test_a_rerun_resumes_without_running_anything_again(run):
 def test_a_rerun_with_other_fixed_options_is_refused(run):
     root, _, _ = run
     with pytest.raises(BenchError), InProcess() as executor:
-        run_robot_bench(RobotBench(tasks=(TASK,), robots=("aloha",), trials=2, seed=5), root, executor)
+        run_bench(RobotBench(tasks=(TASK,), robots=("aloha",), trials=2, seed=5), root, executor)
 
 
 def test_tasks_without_robot_trials_are_refused():
@@ -68,5 +68,5 @@ def test_demo_folder_is_reused(run, tmp_path):
     stamp = (tmp_path / "demos" / demo_folder_name(TASK, 0) / "synth.json").stat().st_mtime
     bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=1)
     with InProcess() as executor:
-        run_robot_bench(bench, tmp_path, executor)
+        run_bench(bench, tmp_path, executor)
     assert (tmp_path / "demos" / demo_folder_name(TASK, 0) / "synth.json").stat().st_mtime == stamp

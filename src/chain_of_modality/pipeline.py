@@ -31,7 +31,16 @@ class NoTaskError(ChainOfModalityError):
 
 @dataclass(frozen=True)
 class RunResult:
-    """What ``com run`` produced."""
+    """What ``com run`` produced.
+
+    Attributes:
+        plan: the plan the analysis found.
+        stages: the analysis of each stage (``force``, ``hand``, ``image``...), as ``analysis.json`` keeps it.
+        program: the robot program written for the plan.
+        report: the program's trials.
+        demo: the demo folder, absolute.
+        task: the task whose scene the trials ran in.
+    """
 
     plan: TaskPlan
     stages: dict[str, str]

@@ -5,8 +5,8 @@
 table layout as Markdown, terminal tables and plots; ``analysis``: Table I (``com bench analysis``).
 """
 
-from chain_of_modality.bench.analysis import AnalysisBench, Row, default_tasks, run_analysis_bench
-from chain_of_modality.bench.executor import Executor, Unit, make_executor, run_units
+from chain_of_modality.bench.analysis import AnalysisBench, Row, default_tasks
+from chain_of_modality.bench.executor import Executor, Unit, make_executor, run_bench, run_units
 from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
 
 __all__ = [
@@ -19,6 +19,6 @@ __all__ = [
     "Unit",
     "default_tasks",
     "make_executor",
-    "run_analysis_bench",
+    "run_bench",
     "run_units",
 ]

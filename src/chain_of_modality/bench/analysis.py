@@ -19,14 +19,14 @@ import json
 import os
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from chain_of_modality._atomic import write_text_atomic
-from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
-from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
+from chain_of_modality.bench.executor import Benchmark, Stage, Unit
+from chain_of_modality.bench.store import BenchError, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning import BUILTIN
 from chain_of_modality.reasoning.config import MODALITY_SETS, STRATEGIES
@@ -65,7 +65,7 @@ def default_tasks() -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class AnalysisBench:
+class AnalysisBench(Benchmark):
     """What to run; validated on creation.
 
     Attributes:
@@ -84,16 +84,12 @@ class AnalysisBench:
         BenchError: an unknown task, strategy, modality set or noise, or a count below 1.
     """
 
-    tasks: tuple[str, ...]
+    kind: ClassVar[str] = "analysis"
+
     strategies: tuple[str, ...] = STRATEGIES
     modality_sets: tuple[str, ...] = tuple(MODALITY_SETS)
     n: int = 10
     repeats: int = 3
-    vlm: str = BUILTIN
-    base_url: str | None = None
-    seed: int = 0
-    noise: str = "medium"
-    cache_path: str | None = None
 
     def __post_init__(self) -> None:
         from chain_of_modality.tasks import get_task
@@ -135,10 +131,6 @@ class AnalysisBench:
         compared = () if self.builtin else tuple((strategy, ALL) for strategy in self.strategies)
         return tuple(dict.fromkeys((*compared, *((ablated, name) for name in self.modality_sets))))
 
-    def fixed_options(self) -> dict[str, Any]:
-        """The options a resumed run must repeat exactly (``run.json``)."""
-        return {"vlm": self.vlm, "base_url": self.base_url, "seed": self.seed, "noise": self.noise}
-
     def growing_options(self) -> dict[str, Any]:
         """The options a resumed run may only extend (``run.json``)."""
         return {
@@ -148,6 +140,19 @@ class AnalysisBench:
             "n": self.n,
             "repeats": self.effective_repeats,
         }
+
+    def stages(self, run_dir: Path) -> list[Stage]:
+        """Generate (or reuse) the demos, then analyse each with each method and repeat."""
+        return [
+            Stage.of(_DEMO_WORKER, demo_units(self, run_dir)),
+            Stage.of(_ANALYSIS_WORKER, analysis_units(self, run_dir)),
+        ]
+
+    def finish(self, store: ResultStore, run_dir: Path) -> list[Row]:
+        """The rows of Table I (:func:`summarize`), written into ``run_dir`` with the table and plots."""
+        rows = summarize(self, store)
+        write_outputs(self, rows, run_dir)
+        return rows
 
 
 @dataclass(frozen=True)
@@ -235,39 +240,6 @@ def analysis_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
                     }
                     units.append(Unit(key, payload))
     return units
-
-
-def run_analysis_bench(
-    bench: AnalysisBench,
-    run_dir: str | Path,
-    executor: Executor,
-    *,
-    progress: Callable[[int, int], None] | None = None,
-) -> list[Row]:
-    """Run (or resume) the benchmark in ``run_dir`` and write its results, table and plots.
-
-    Args:
-        bench: what to run.
-        run_dir: the run folder; units already in its ``results.jsonl`` are not run again.
-        executor: where units run.
-        progress: called as ``progress(done, total)`` over the units this call runs.
-
-    Returns:
-        The rows of the table (see :func:`summarize`).
-
-    Raises:
-        BenchError: the folder holds a run with other options, or a unit failed.
-    """
-    run_dir = Path(run_dir)
-    with BenchRun(run_dir, "analysis", bench.fixed_options(), bench.growing_options()) as run:
-        demos, analyses = demo_units(bench, run_dir), analysis_units(bench, run_dir)
-        total = sum(unit.key not in run.store for unit in (*demos, *analyses))
-        advance = UnitCounter(total, progress)
-        run_units(demos, _DEMO_WORKER, run.store, executor, progress=advance)
-        run_units(analyses, _ANALYSIS_WORKER, run.store, executor, progress=advance)
-        rows = summarize(bench, run.store)
-        write_outputs(bench, rows, run_dir)
-    return rows
 
 
 def summarize(bench: AnalysisBench, store: ResultStore) -> list[Row]:

@@ -22,10 +22,12 @@ import traceback
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import Any, ClassVar
 
-from chain_of_modality.bench.store import BenchError, ResultStore, unit_id
+from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore, unit_id
 from chain_of_modality.errors import ChainOfModalityError, DependencyNotInstalled
+from chain_of_modality.reasoning import BUILTIN
 
 EXECUTORS = ("local", "ray")
 RAY_INSTALL = "pip install 'chain-of-modality[ray]'"
@@ -244,6 +246,97 @@ class UnitCounter:
         self.done += 1
         if self._progress is not None:
             self._progress(self.done, self.total)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """The units of one worker in a benchmark run, run when the stages before it are done.
+
+    Attributes:
+        worker: import path of the worker function.
+        keys: the units' store keys, known before the stages before it have run (for the progress total).
+        units: ``store -> units``, called when the stages before it are done (it may read their results).
+    """
+
+    worker: str
+    keys: Sequence[dict[str, Any]]
+    units: Callable[[ResultStore], Iterable[Unit]]
+
+    @classmethod
+    def of(cls, worker: str, units: Sequence[Unit]) -> Stage:
+        """A stage whose units are known up front."""
+        return cls(worker, [unit.key for unit in units], lambda store: units)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Benchmark:
+    """What every benchmark (``AnalysisBench``, ``RobotBench``) specifies; what :func:`run_bench` runs.
+
+    Attributes:
+        tasks: the tasks.
+        vlm: ``builtin`` or a backend spec (``openai:gpt-4o``).
+        base_url: the server of an OpenAI-compatible backend, or None.
+        seed: seed of the demos (and whatever else the benchmark randomises).
+        noise: sensor noise of the demos.
+        cache_path: the model reply cache, or None for none.
+    """
+
+    kind: ClassVar[str]
+    """The kind of run (``run.json``), which a run folder keeps."""
+
+    tasks: tuple[str, ...]
+    vlm: str = BUILTIN
+    base_url: str | None = None
+    seed: int = 0
+    noise: str = "medium"
+    cache_path: str | None = None
+
+    def fixed_options(self) -> dict[str, Any]:
+        """The options a resumed run must repeat exactly (``run.json``)."""
+        return {"vlm": self.vlm, "base_url": self.base_url, "seed": self.seed, "noise": self.noise}
+
+    def growing_options(self) -> dict[str, Any]:
+        """The options a resumed run may only extend (``run.json``)."""
+        raise NotImplementedError
+
+    def stages(self, run_dir: Path) -> Sequence[Stage]:
+        """The units of the run, stage by stage."""
+        raise NotImplementedError
+
+    def finish(self, store: ResultStore, run_dir: Path) -> list[Any]:
+        """The table's rows from the results; writes the results, table and plots into ``run_dir``."""
+        raise NotImplementedError
+
+
+def run_bench(
+    bench: Benchmark,
+    run_dir: str | Path,
+    executor: Executor,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
+    """Run (or resume) a benchmark in ``run_dir`` and write its results, table and plots.
+
+    Args:
+        bench: what to run.
+        run_dir: the run folder; units already in its ``results.jsonl`` are not run again.
+        executor: where units run.
+        progress: called as ``progress(done, total)`` over the units this call runs.
+
+    Returns:
+        The rows of the table, as ``bench.finish`` returns them.
+
+    Raises:
+        BenchError: the folder holds a run with other options, or a unit failed.
+    """
+    run_dir = Path(run_dir)
+    with BenchRun(run_dir, bench.kind, bench.fixed_options(), bench.growing_options()) as run:
+        stages = bench.stages(run_dir)
+        total = sum(key not in run.store for stage in stages for key in stage.keys)
+        advance = UnitCounter(total, progress)
+        for stage in stages:
+            run_units(stage.units(run.store), stage.worker, run.store, executor, progress=advance)
+        return bench.finish(run.store, run_dir)
 
 
 def _describe(key: dict[str, Any]) -> str:

@@ -14,15 +14,15 @@ from __future__ import annotations
 import dataclasses
 import json
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.bench.analysis import NOISES, demo_path, process_backend
-from chain_of_modality.bench.executor import Executor, Unit, UnitCounter, run_units
-from chain_of_modality.bench.store import BenchError, BenchRun, ResultStore
+from chain_of_modality.bench.executor import Benchmark, Stage, Unit
+from chain_of_modality.bench.store import BenchError, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning import BUILTIN
 from chain_of_modality.robot.robots import ROBOTS
@@ -43,7 +43,7 @@ def default_tasks() -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class RobotBench:
+class RobotBench(Benchmark):
     """What to run; validated on creation.
 
     Attributes:
@@ -60,14 +60,10 @@ class RobotBench:
         BenchError: an unknown task or robot, a task without robot trials, or a count below 1.
     """
 
-    tasks: tuple[str, ...]
+    kind: ClassVar[str] = "robot"
+
     robots: tuple[str, ...] = tuple(ROBOTS)
     trials: int = 20
-    vlm: str = BUILTIN
-    base_url: str | None = None
-    seed: int = 0
-    noise: str = "medium"
-    cache_path: str | None = None
 
     def __post_init__(self) -> None:
         from chain_of_modality.robot.robots import get_robot
@@ -87,13 +83,49 @@ class RobotBench:
         if self.noise not in NOISES:
             raise BenchError(f"unknown noise {self.noise!r}; noises are {', '.join(NOISES)}")
 
-    def fixed_options(self) -> dict[str, Any]:
-        """The options a resumed run must repeat exactly (``run.json``)."""
-        return {"vlm": self.vlm, "base_url": self.base_url, "seed": self.seed, "noise": self.noise}
-
     def growing_options(self) -> dict[str, Any]:
         """The options a resumed run may only extend."""
         return {"tasks": list(self.tasks), "robots": list(self.robots), "trials": self.trials}
+
+    def stages(self, run_dir: Path) -> list[Stage]:
+        """The demonstrations, their programs, then the trials of both programs (which need the programs)."""
+        demos = [
+            Unit(
+                {"unit": "demo", "task": task, "index": 0},
+                {
+                    "task": task,
+                    "path": str(demo_path(run_dir, task, 0)),
+                    "seed": self.seed,
+                    "noise": self.noise,
+                },
+            )
+            for task in self.tasks
+        ]
+        programs = [
+            Unit(
+                {"unit": "program", "task": task},
+                {
+                    "task": task,
+                    "demo": str(demo_path(run_dir, task, 0)),
+                    "vlm": self.vlm,
+                    "base_url": self.base_url,
+                    "cache": self.cache_path,
+                },
+            )
+            for task in self.tasks
+        ]
+        trials = [{"unit": "trial", **key} for key in _trial_keys(self)]
+        return [
+            Stage.of(_DEMO_WORKER, demos),
+            Stage.of(_PROGRAM_WORKER, programs),
+            Stage(_TRIAL_WORKER, trials, lambda store: _trial_units(self, store)),
+        ]
+
+    def finish(self, store: ResultStore, run_dir: Path) -> list[Row]:
+        """The rows of Table II (:func:`summarize`), written into ``run_dir`` with the trials and programs."""
+        rows = summarize(self, store)
+        write_outputs(self, rows, store, run_dir)
+        return rows
 
 
 @dataclass(frozen=True)
@@ -109,56 +141,6 @@ class Row:
     def to_json(self) -> dict[str, Any]:
         """The row as ``--json`` prints it."""
         return dataclasses.asdict(self)
-
-
-def run_robot_bench(
-    bench: RobotBench,
-    run_dir: str | Path,
-    executor: Executor,
-    *,
-    progress: Callable[[int, int], None] | None = None,
-) -> list[Row]:
-    """Run (or resume) the benchmark in ``run_dir`` and write its results, table and plots.
-
-    Raises:
-        BenchError: the folder holds a run with other options, or a unit failed.
-    """
-    run_dir = Path(run_dir)
-    with BenchRun(run_dir, "robot", bench.fixed_options(), bench.growing_options()) as run:
-        demos = [
-            Unit(
-                {"unit": "demo", "task": task, "index": 0},
-                {
-                    "task": task,
-                    "path": str(demo_path(run_dir, task, 0)),
-                    "seed": bench.seed,
-                    "noise": bench.noise,
-                },
-            )
-            for task in bench.tasks
-        ]
-        programs = [
-            Unit(
-                {"unit": "program", "task": task},
-                {
-                    "task": task,
-                    "demo": str(demo_path(run_dir, task, 0)),
-                    "vlm": bench.vlm,
-                    "base_url": bench.base_url,
-                    "cache": bench.cache_path,
-                },
-            )
-            for task in bench.tasks
-        ]
-        pending = sum(unit.key not in run.store for unit in (*demos, *programs))
-        total = pending + sum({"unit": "trial", **key} not in run.store for key in _trial_keys(bench))
-        advance = UnitCounter(total, progress)
-        run_units(demos, _DEMO_WORKER, run.store, executor, progress=advance)
-        run_units(programs, _PROGRAM_WORKER, run.store, executor, progress=advance)
-        run_units(_trial_units(bench, run.store), _TRIAL_WORKER, run.store, executor, progress=advance)
-        rows = summarize(bench, run.store)
-        write_outputs(bench, rows, run.store, run_dir)
-    return rows
 
 
 def _trial_keys(bench: RobotBench) -> list[dict[str, Any]]:

@@ -83,7 +83,7 @@ def bench_analysis(
             "builtin: one deterministic reasoner whatever the strategy, so the strategy axis and the "
             "repeats collapse: running the modality rows once each"
         )
-    _run_and_print(analysis, analysis.run_analysis_bench, spec, out, executor, workers, as_json)
+    _run_and_print(analysis, spec, out, executor, workers, as_json)
 
 
 @bench.command("robot")
@@ -121,7 +121,7 @@ def bench_robot(
         noise=noise.value,
         cache_path=reply_cache(vlm),
     )
-    _run_and_print(robot, robot.run_robot_bench, spec, out, executor, workers, as_json)
+    _run_and_print(robot, spec, out, executor, workers, as_json)
 
 
 def _names(text: str) -> tuple[str, ...]:
@@ -130,16 +130,17 @@ def _names(text: str) -> tuple[str, ...]:
 
 
 def _run_and_print(
-    table: ModuleType, run, spec, out: Path | None, executor: str, workers: int, as_json: bool
+    table: ModuleType, spec, out: Path | None, executor: str, workers: int, as_json: bool
 ) -> None:
-    """Run the benchmark ``spec`` of the module ``table`` (``bench.analysis``, ...) and print its table.
+    """Run the benchmark ``spec`` and print its table (``caption`` and ``table_sections`` of ``table``).
 
-    ``run`` is the module's ``run_*_bench``; the default run folder is ``bench-runs/KIND-VLM``.
+    The default run folder is ``bench-runs/KIND-VLM``.
     """
-    kind = table.__name__.rsplit(".", 1)[-1]
-    run_dir = out or Path("bench-runs") / f"{kind}-{spec.vlm.replace(':', '-').replace('/', '-')}"
+    from chain_of_modality.bench.executor import run_bench
+
+    run_dir = out or Path("bench-runs") / f"{spec.kind}-{spec.vlm.replace(':', '-').replace('/', '-')}"
     rows = _run_bench(
-        lambda pool, progress: run(spec, run_dir, pool, progress=progress), run_dir, executor, workers
+        lambda pool, progress: run_bench(spec, run_dir, pool, progress=progress), run_dir, executor, workers
     )
     _print_bench(table.caption(spec), table.table_sections(spec, rows), run_dir, rows, as_json)
 
