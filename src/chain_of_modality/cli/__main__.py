@@ -2,4 +2,5 @@
 
 from chain_of_modality.cli.app import main
 
-main()
+if __name__ == "__main__":
+    main()

@@ -109,10 +109,12 @@ class RobotTask:
 class Override:
     """One variation value that a user may set (``com synth --twists 3``).
 
+    Declaring it is all it takes: ``com synth`` builds its task options from the registry's overrides.
+
     Attributes:
         name: keyword of ``sample_variation`` and, with dashes, the CLI option.
         kind: ``int``, ``str`` or ``bool`` (a flag).
-        help: one line: meaning and valid values.
+        help: one line: meaning and valid values (``--help`` shows it after the task's name).
     """
 
     name: str
