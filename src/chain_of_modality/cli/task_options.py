@@ -16,9 +16,6 @@ import typer
 
 from chain_of_modality.tasks import TASKS, Override
 
-OVERRIDES = "overrides"
-"""The parameter of a wrapped command that receives the task options given, by override name."""
-
 _KEYWORD = inspect.Parameter.KEYWORD_ONLY
 
 
@@ -70,18 +67,18 @@ class WithTaskOptions:
     def __signature__(self) -> inspect.Signature:
         """The command's own parameters with the registry's options where ``overrides`` stands."""
         own = list(inspect.signature(self._command, eval_str=True).parameters.values())
-        at = [parameter.name for parameter in own].index(OVERRIDES)
+        at = [parameter.name for parameter in own].index("overrides")
         added = [_parameter(name, declarers) for name, declarers in declared_overrides().items()]
         after = [parameter.replace(kind=_KEYWORD) for parameter in own[at + 1 :]]
         return inspect.Signature([*own[:at], *added, *after])
 
     @property
-    def __annotations__(self) -> dict[str, Any]:  # noqa: PLW3201 (typing.get_type_hints reads it)
-        """The annotations of :attr:`__signature__` (``typer`` reads both)."""
+    def __annotations__(self) -> dict[str, Any]:
+        """The annotations of :attr:`__signature__` (``typer`` reads them with ``typing.get_type_hints``)."""
         return {parameter.name: parameter.annotation for parameter in self.__signature__.parameters.values()}
 
     def __call__(self, **options: Any) -> Any:
         """Run the command with the task options gathered into ``overrides``."""
         given = {name: options.pop(name) for name in declared_overrides()}
         overrides = {name: value for name, value in given.items() if value is not None and value is not False}
-        return self._command(**options, **{OVERRIDES: overrides})
+        return self._command(**options, overrides=overrides)
