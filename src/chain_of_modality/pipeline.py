@@ -18,6 +18,8 @@ from chain_of_modality._atomic import write_text_atomic
 from chain_of_modality.demo.manifest import SYNTH_FILE
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import TaskPlan, save_plan
+from chain_of_modality.reasoning import BUILTIN
+from chain_of_modality.robot.robots import DEFAULT_ROBOT
 from chain_of_modality.synth.generate import load_synth
 from chain_of_modality.tasks import Task, Variation, get_task
 from chain_of_modality.trials import ExecutionReport, FindModel, TrialResult, execute
@@ -29,7 +31,16 @@ class NoTaskError(ChainOfModalityError):
 
 @dataclass(frozen=True)
 class RunResult:
-    """What ``com run`` produced."""
+    """What ``com run`` produced.
+
+    Attributes:
+        plan: the plan the analysis found.
+        stages: the analysis of each stage (``force``, ``hand``, ``image``...), as ``analysis.json`` keeps it.
+        program: the robot program written for the plan.
+        report: the program's trials.
+        demo: the demo folder, absolute.
+        task: the task whose scene the trials ran in.
+    """
 
     plan: TaskPlan
     stages: dict[str, str]
@@ -52,10 +63,10 @@ class RunResult:
         }
 
 
-def analyse_demo(path: Path, backend: Any = "builtin") -> tuple[TaskPlan, dict[str, str]]:
+def analyse_demo(path: Path, backend: Any = BUILTIN) -> tuple[TaskPlan, dict[str, str]]:
     """A demo folder's plan and stage analyses by Chain-of-Modality (the default configuration).
 
-    ``backend`` is ``"builtin"`` or a ``VLMBackend``.
+    ``backend`` is ``BUILTIN`` or a ``VLMBackend``.
     """
     from chain_of_modality.demo.folder import load_demo
     from chain_of_modality.reasoning import AnalysisConfig, analyze
@@ -65,9 +76,9 @@ def analyse_demo(path: Path, backend: Any = "builtin") -> tuple[TaskPlan, dict[s
     return result.plan, dict(result.stages)
 
 
-def program_for(plan: TaskPlan, stages: dict[str, str], backend: Any = "builtin") -> str:
+def program_for(plan: TaskPlan, stages: dict[str, str], backend: Any = BUILTIN) -> str:
     """The program for a plan: the built-in compiler, or a model given the plan, the analyses and the API."""
-    if backend == "builtin":
+    if backend == BUILTIN:
         from chain_of_modality.codegen.compiler import compile_plan
 
         return compile_plan(plan)
@@ -103,7 +114,7 @@ def run_demo(
     write_program: Callable[[TaskPlan, dict[str, str]], str],
     trials: int = 1,
     seed: int = 0,
-    robot: str = "aloha",
+    robot: str = DEFAULT_ROBOT,
     unseen: bool = False,
     out: Path | None = None,
     progress: Callable[[TrialResult], None] | None = None,
