@@ -120,3 +120,12 @@ def test_codegen_prints_a_program_for_a_plan(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "for _ in range(2):\n    Press('right', 'red_cube', force=82)" in result.stdout
     assert_user_error(com("codegen", tmp_path / "missing.json"), "missing.json")
+
+
+def test_execute_refuses_a_task_the_robot_has_not_the_arms_for(tmp_path):
+    path = tmp_path / "oracle.py"
+    path.write_text(com("oracle", "open_bottle").stdout, encoding="utf-8")
+    assert_user_error(
+        com("execute", path, "--task", "open_bottle", "--robot", "viperx"),
+        "task 'open_bottle' needs the arms 'left', 'right'; robot 'viperx' has 'right'",
+    )

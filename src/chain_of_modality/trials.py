@@ -172,17 +172,25 @@ class TrialResult:
 
 
 def trial_variations(
-    task: Task, trials: int, seed: int, unseen: bool, base: Variation | None = None
+    task: Task,
+    trials: int,
+    seed: int,
+    unseen: bool,
+    base: Variation | None = None,
+    robot: str = DEFAULT_ROBOT,
 ) -> list[Variation]:
-    """The scenes of ``trials`` randomised trials, drawn from ``seed``.
+    """The scenes of ``trials`` randomised trials, drawn from ``seed``, laid out for ``robot``.
 
     Each keeps ``base``'s control parameters (default: the task's reference demonstration) with a
     fresh draw of everything the paper randomises.
+
+    Raises:
+        MissingArmError: the robot lacks an arm the task needs.
     """
     side = robot_task(task)
     base = side.reference() if base is None else base
     rngs = np.random.default_rng(seed).spawn(trials)
-    return [side.trial_variation(base, rng, unseen) for rng in rngs]
+    return [side.trial_variation(base, rng, unseen, robot=robot) for rng in rngs]
 
 
 def run_trial(
@@ -282,7 +290,7 @@ def execute(
     validate_program(source, SKILL_NAMES)
     get_robot(robot)
     results = []
-    for index, variation in enumerate(trial_variations(task, trials, seed, unseen, base)):
+    for index, variation in enumerate(trial_variations(task, trials, seed, unseen, base, robot)):
         film = video if index == 0 else None
         result = run_trial(source, task, variation, index, robot, film, limits, find_model)
         results.append(result)
