@@ -25,7 +25,7 @@ from chain_of_modality.bench.executor import Benchmark, Stage, Unit
 from chain_of_modality.bench.store import BenchError, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
 from chain_of_modality.reasoning import BUILTIN
-from chain_of_modality.robot.robots import ROBOTS
+from chain_of_modality.robot.robots import TABLE_II_ROBOTS
 
 KINDS = ("ours", "oracle")
 KIND_LABELS = {"ours": "Ours", "oracle": "Oracle"}
@@ -48,7 +48,7 @@ class RobotBench(Benchmark):
 
     Attributes:
         tasks: the tasks (with robot trials).
-        robots: the robots (default: every one of ``ROBOTS``).
+        robots: the robots (default: the two of the paper, ``TABLE_II_ROBOTS``).
         trials: trial scenes a task, robot and program.
         vlm: ``builtin`` or a backend spec, for the analysis and the program.
         base_url: the server of an OpenAI-compatible backend, or None.
@@ -62,7 +62,7 @@ class RobotBench(Benchmark):
 
     kind: ClassVar[str] = "robot"
 
-    robots: tuple[str, ...] = tuple(ROBOTS)
+    robots: tuple[str, ...] = TABLE_II_ROBOTS
     trials: int = 20
 
     def __post_init__(self) -> None:
@@ -75,7 +75,7 @@ class RobotBench(Benchmark):
         for task in self.tasks:
             robot_task(get_task(task))
         if not self.robots:
-            raise BenchError(f"no robot given: use --robots {','.join(ROBOTS)}")
+            raise BenchError(f"no robot given: use --robots {','.join(TABLE_II_ROBOTS)}")
         for robot in self.robots:
             get_robot(robot)
         if self.trials < 1:

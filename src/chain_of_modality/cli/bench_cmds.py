@@ -23,7 +23,7 @@ from chain_of_modality.cli.options import (
     unit_progress,
 )
 from chain_of_modality.reasoning import BUILTIN
-from chain_of_modality.robot.robots import ROBOTS
+from chain_of_modality.robot.robots import ROBOTS, TABLE_II_ROBOTS
 
 _FILE_WIDTH = 200  # [characters] of tables printed to a file or a pipe
 
@@ -93,7 +93,7 @@ def bench_robot(
     ] = "all",
     robots: Annotated[
         str, typer.Option("--robots", help=f"Robots (comma-separated): {', '.join(ROBOTS)}.")
-    ] = ",".join(ROBOTS),
+    ] = ",".join(TABLE_II_ROBOTS),
     trials: Annotated[
         int, typer.Option("--trials", min=1, help="Trial scenes a task, robot and program.")
     ] = 20,

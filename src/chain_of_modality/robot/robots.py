@@ -88,6 +88,9 @@ ROBOTS: dict[str, RobotModel] = {
 }
 """Every robot by name."""
 
+TABLE_II_ROBOTS = ("aloha", "kuka")
+"""The two robots of the paper's Table II, which ``com bench robot`` compares unless told otherwise."""
+
 DEFAULT_ROBOT = "aloha"
 """The robot programs run on unless told otherwise (``--robot``)."""
 
