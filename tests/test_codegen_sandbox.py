@@ -179,12 +179,12 @@ def test_hostile_program_is_refused_or_stopped(path, tmp_path):
 
 def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
     # Defence in depth, checked in-process: code that slipped past validation still finds no open().
-    from chain_of_modality.codegen.sandbox import _program_globals
+    from chain_of_modality.codegen.sandbox import program_globals_for
     from chain_of_modality.codegen.validate import SAFE_BUILTINS
 
     sent = []
     tree = validate_program("from skills import Find, Grasp\np = Find('cap')\n", SKILL_NAMES)
-    program_globals = _program_globals(tree, {"Find": lambda name: POSITION, "Grasp": print}, 1, sent.append)
+    program_globals = program_globals_for(tree, {"Find": lambda name: POSITION, "Grasp": print}, 1, sent.append)
     assert sorted(program_globals) == ["Find", "Grasp", "__builtins__"]
     assert sorted(program_globals["__builtins__"]) == sorted(SAFE_BUILTINS)
     with pytest.raises(NameError, match="name 'open' is not defined"):

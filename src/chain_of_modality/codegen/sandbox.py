@@ -253,7 +253,7 @@ def _child_main(
     try:
         built = _import_factory(factory)(**factory_kwargs)
         namespace = built.namespace()
-        program_globals = _program_globals(tree, namespace, limits.skill_calls, send)
+        program_globals = program_globals_for(tree, namespace, limits.skill_calls, send)
     except Exception as error:
         send({"kind": "factory-error", "message": _one_line(error)})
         return
@@ -290,7 +290,7 @@ def _import_factory(path: str) -> Callable[..., Any]:
     return getattr(importlib.import_module(module), function)
 
 
-def _program_globals(
+def program_globals_for(
     tree: ast.Module, namespace: Mapping[str, Callable[..., Any]], budget: int, send: Callable[[dict], None]
 ) -> dict[str, Any]:
     """Safe builtins plus the imported skills, each wrapped to count and report its calls.
