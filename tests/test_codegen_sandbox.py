@@ -184,7 +184,8 @@ def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
 
     sent = []
     tree = validate_program("from skills import Find, Grasp\np = Find('cap')\n", SKILL_NAMES)
-    program_globals = program_globals_for(tree, {"Find": lambda name: POSITION, "Grasp": print}, 1, sent.append)
+    skills = {"Find": lambda name: POSITION, "Grasp": print}
+    program_globals = program_globals_for(tree, skills, 1, sent.append)
     assert sorted(program_globals) == ["Find", "Grasp", "__builtins__"]
     assert sorted(program_globals["__builtins__"]) == sorted(SAFE_BUILTINS)
     with pytest.raises(NameError, match="name 'open' is not defined"):
