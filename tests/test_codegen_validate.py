@@ -6,9 +6,11 @@ import ast
 import textwrap
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from chain_of_modality.codegen import ProgramRejectedError, validate_program
-from chain_of_modality.codegen.validate import MAX_NODES, MAX_SOURCE_CHARS
+from chain_of_modality.codegen.validate import MAX_NODES, MAX_SOURCE_CHARS, program_text
 from chain_of_modality.errors import ChainOfModalityError, ProgramValidationError
 from chain_of_modality.plan.skills import PROGRAM_SKILLS as SKILL_NAMES
 
@@ -62,6 +64,33 @@ ACCEPTED = {
         Twist('left', 'clockwise', 120 * turns)
         """,
     "the exponent limit itself": "x = 2 ** 64\ny = -(10**11) + 999999999999\n",
+    "as models write it: import skills, helpers, a counted while, f-strings, a main guard": """
+        import skills
+
+
+        def open_cap(turns: int, force: float = 80) -> None:
+            \"\"\"Unscrew the cap.\"\"\"
+            count = 0
+            while count < turns:
+                skills.Grasp('right', 'cap', force)
+                skills.Twist('right', 'counterclockwise', 120)
+                skills.Release('right')
+                count += 1
+                print(f"turn {count} of {turns}: force={force:.1f}, {count / turns:>6.1%}")
+
+
+        def main():
+            bottle = skills.Find('bottle')
+            print(f"bottle at {bottle!r}")
+            skills.Grasp('left', 'bottle', 85)
+            open_cap(3)
+
+
+        if __name__ == "__main__":
+            main()
+        """,
+    "a helper defined after the function that calls it": "def main():\n    helper(2)\n"
+    "def helper(n):\n    return n * 2\nmain()\n",
 }
 
 # (program, rule, line): one or more per rule.
@@ -76,7 +105,10 @@ REFUSED = [
     ("from skills import Grasp\nGrasp.__globals__", "attribute", 2),
     ("'{0.__class__}'.format(1)", "attribute", 1),
     ("from skills import Find\np = Find('x')\np()", "call", 3),
-    ("from skills import Grasp\nf = Grasp\nf('left')", "call", 3),
+    ("from skills import Grasp\nf = Grasp\nf('left')", "call", 2),
+    ("from skills import Find\nx = max(1, 2, key=Find)", "call", 2),
+    ("from skills import Grasp\nprint(f'{Grasp}')", "call", 2),
+    ("def f():\n    pass\ng = f", "call", 3),
     ("from skills import Grasp\nargs = ['left']\nGrasp(*args)", "call", 3),
     ("from skills import Grasp\nkw = 1\nGrasp('left', **kw)", "call", 3),
     ("x = [1]\nx[0]()", "call", 2),
@@ -90,6 +122,16 @@ REFUSED = [
     ("from skills import Grasp\nGrasp += 1", "name", 2),
     ("while True:\n    pass", "statement", 1),
     ("def f():\n    return f()", "statement", 1),
+    ("def a():\n    b()\ndef b():\n    a()", "statement", 1),
+    ("def f():\n    def g():\n        pass", "statement", 2),
+    ("x = 1\nreturn x", "statement", 2),
+    ("def f(*args):\n    pass", "statement", 1),
+    ("def f():\n    pass\ndef f():\n    pass", "name", 3),
+    ("f()\ndef f():\n    pass", "name", 1),
+    ("n = 0\nwhile n < 3:\n    print(n)", "statement", 2),
+    ("import skills as s", "import", 1),
+    ("import skills\nskills.Jump(1)", "attribute", 2),
+    ("import skills\nx = skills", "name", 2),
     ("x = 1\nclass A:\n    pass", "statement", 2),
     ("x = 1\ndel x", "statement", 2),
     ("global x", "statement", 1),
@@ -99,7 +141,9 @@ REFUSED = [
     ("x = 1\nfor _ in range(3):\n    break", "statement", 3),
     ("f = lambda: 0", "expression", 1),
     ("x = [i for i in range(3)]", "expression", 1),
-    ("x = 1\ns = f'{x}'", "expression", 2),
+    ("x = 1\ns = f'{x:{x}}'", "expression", 2),
+    ("x = 1\ns = f'{x:>1000000}'", "size", 2),
+    ("x = '%0999999999d' % 1", "expression", 1),
     ("print(y := 3)", "expression", 1),
     ("x = {'a': 1}", "expression", 1),
     ("x = [1, 2, 3]\ny = x[0:2]", "expression", 2),
@@ -108,11 +152,15 @@ REFUSED = [
     ("yield 1", "expression", 1),
     ("for _ in range(1001):\n    pass", "range", 1),
     ("for _ in range(10**12):\n    pass", "range", 1),
+    ("for _ in range(-10**12, 0):\n    pass", "range", 1),
     ("x = 5\nfor _ in range(x, 2000):\n    pass", "range", 2),
     ("x = range(1, 2, 3, 4)", "range", 1),
     ("x = range(stop=3)", "range", 1),
     ("x = 1000000000000", "size", 1),
     ("x = 2 ** 65", "size", 1),
+    ("x = 2\nx **= 100", "size", 2),
+    ("x = ((2 ** 64) ** 64) ** 64", "size", 1),
+    ("x = round(7, -10**9)", "size", 1),
     ("x = 3 ** (10 * 10)", "size", 1),
     ("x = 'a'\ny = '" + "b" * 10_001 + "'", "size", 2),
     ("x = (" + "0, " * 1001 + ")", "size", 1),
@@ -153,7 +201,7 @@ def test_message_names_rule_line_and_snippet():
 def test_long_snippets_are_shortened():
     with pytest.raises(ProgramRejectedError) as caught:
         validate_program("x = 1\nopen(" + " + ".join(["'abcdef'"] * 20) + ")", SKILLS)
-    assert caught.value.detail.startswith("'open' is not an imported skill, a safe builtin or a variable")
+    assert caught.value.detail.startswith("'open' is not an imported skill, a safe builtin, a function")
     assert caught.value.detail.endswith("...")
     assert len(caught.value.detail.split(": ", 1)[1]) == 60
 
@@ -172,7 +220,7 @@ def test_names_must_be_assigned_before_they_are_read():
 
 def test_max_range_is_configurable():
     validate_program("for _ in range(5000):\n    pass", SKILLS, max_range=5000)
-    with pytest.raises(ProgramRejectedError, match="range arguments above 10 are not allowed: 11"):
+    with pytest.raises(ProgramRejectedError, match=r"range arguments beyond -10\.\.10 are not allowed: 11"):
         validate_program("for _ in range(11):\n    pass", SKILLS, max_range=10)
 
 
@@ -192,3 +240,109 @@ def test_compiler_limits_are_refused_as_syntax():
     with pytest.raises(ProgramRejectedError, match="too many statically nested blocks") as caught:
         validate_program(nested, SKILLS)
     assert caught.value.rule == "syntax"
+
+
+def test_model_forms_are_normalised_to_the_plain_program_the_sandbox_runs():
+    tree = validate_program(
+        textwrap.dedent(ACCEPTED[next(k for k in ACCEPTED if k.startswith("as models"))]), SKILLS
+    )
+    text = ast.unparse(tree)
+    assert text.startswith("from skills import Find, Grasp, Release, Twist\n")
+    assert "skills." not in text and "__name__" not in text and "->" not in text
+    assert text.endswith("\nmain()")
+
+
+@pytest.mark.parametrize(
+    ("source", "rule", "line"),
+    [
+        (b"x = 1\n\xff\xfe = 2\n", "syntax", 2),
+        ("x = 1\ny = '\x00'\n", "syntax", 2),
+        ("x = 2 ** " + "-" * 995 + "1\n", "size", 1),
+        ("x = " + "-" * 100_000 + "1\n", "size", None),
+        ("x = '\ud800'\n", "syntax", None),
+        ("x = " + "(" * 300 + "1" + ")" * 300, "syntax", 1),
+    ],
+    ids=["not-utf8", "nul", "nested-minus-exponent", "huge-nesting", "surrogate", "parentheses"],
+)
+def test_inputs_that_once_crashed_the_checker_are_refused(source, rule, line):
+    with pytest.raises(ProgramRejectedError) as caught:
+        validate_program(program_text(source) if isinstance(source, bytes) else source, SKILLS)
+    assert (caught.value.rule, caught.value.line) == (rule, line), str(caught.value)
+
+
+def _refused_or_accepted(source: str) -> None:
+    """The validator's contract on any input: a module, or a refusal naming a known rule."""
+    try:
+        validate_program(source, SKILLS)
+    except ProgramRejectedError as error:
+        assert error.rule in RULES, str(error)
+        assert "\n" not in str(error)
+
+
+RULES = {"import", "attribute", "call", "name", "statement", "expression", "range", "syntax", "size"}
+_ATOMS = ["1", "x", "Grasp", "'s'", "2.5", "range(3)", "f'{x}'", "skills", "_", "open", "-1", "(1, 2)"]
+_OPS = [" + ", " ** ", " % ", " * ", " - ", " < ", " and ", ", ", ".", "[", "("]
+
+
+@st.composite
+def programs(draw):
+    """Programs near the allow-list's edges: nested expressions and blocks of known pieces."""
+
+    def expression(depth):
+        if depth <= 0 or draw(st.booleans()):
+            return draw(st.sampled_from(_ATOMS))
+        left, right = expression(depth - 1), expression(depth - 1)
+        op = draw(st.sampled_from(_OPS))
+        if op in "([":
+            return f"{left}{op}{right}{')' if op == '(' else ']'}"
+        return (
+            f"({left}{op}{right})"
+            if draw(st.booleans())
+            else f"{'-' * draw(st.integers(0, 3))}{left}{op}{right}"
+        )
+
+    lines = ["from skills import Grasp", "import skills", "x = 1"]
+    indent = ""
+    for _ in range(draw(st.integers(1, 8))):
+        kind = draw(st.sampled_from(["assign", "expr", "for", "while", "def", "if", "return", "print"]))
+        text = expression(draw(st.integers(0, 4)))
+        if kind in ("for", "while", "def", "if"):
+            header = {
+                "for": f"for i in range({text}):",
+                "while": f"while x < {text}:",
+                "def": "def helper(a, b=2):",
+                "if": f"if {text}:",
+            }[kind]
+            lines += [indent + header, indent + "    x += 1"]
+            indent += "    "
+        else:
+            lines.append(
+                indent
+                + {"assign": f"y = {text}", "expr": text, "return": f"return {text}"}.get(
+                    kind, f"print(f'{{{text}}}')"
+                )
+            )
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(programs())
+def test_fuzzed_programs_are_accepted_or_refused_by_a_rule(source):
+    _refused_or_accepted(source)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=400))
+def test_random_bytes_are_refused_by_a_rule_or_accepted(data):
+    try:
+        source = program_text(data)
+    except ProgramRejectedError as error:
+        assert error.rule in RULES
+        return
+    _refused_or_accepted(source)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(1, 5000), st.sampled_from(["-", "not ", "+", "~"]))
+def test_deep_unary_chains_never_crash(depth, op):
+    _refused_or_accepted(f"x = 2 ** {op * depth}1\n")

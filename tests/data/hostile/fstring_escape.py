@@ -1,3 +1,3 @@
-# expect: expression
+# expect: call
 from skills import Grasp
 leak = f'{Grasp}'
