@@ -133,7 +133,8 @@ def test_keyboard_interrupt_kills_and_reaps_the_child_then_propagates(tmp_path):
     try:
         with pytest.raises(KeyboardInterrupt):
             busy = (Path(__file__).parent / "data" / "hostile" / "busy_arithmetic.py").read_text()
-            run_program(busy, FACTORY, {"pid_file": str(pid_file)}, SKILL_NAMES, Limits(wall_seconds=60))
+            limits = Limits(wall_seconds=60, compute_seconds=60, loop_steps=10**9)
+            run_program(busy, FACTORY, {"pid_file": str(pid_file)}, SKILL_NAMES, limits)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
@@ -167,7 +168,7 @@ def test_hostile_program_is_refused_or_stopped(path, tmp_path):
         else:  # the program stopped inside the child, which still called finish
             assert result.outcome["error"] == result.message
         if rule == "budget":
-            assert len(result.calls) == limits.skill_calls
+            assert len(result.calls) == limits.calls
             assert result.message == (
                 "stopped at skill call 501, Press('left', 'cube', 10) on line 6: the budget is 500 calls"
             )
@@ -185,8 +186,15 @@ def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
     sent = []
     tree = validate_program("from skills import Find, Grasp\np = Find('cap')\n", SKILL_NAMES)
     skills = {"Find": lambda name: POSITION, "Grasp": print}
-    program_globals = program_globals_for(tree, skills, 1, sent.append)
-    assert sorted(program_globals) == ["Find", "Grasp", "__builtins__"]
+    program_globals = program_globals_for(tree, skills, Limits(skill_calls=1), sent.append)
+    assert sorted(program_globals) == [
+        "Find",
+        "Grasp",
+        "__builtins__",
+        "_com_modulo",
+        "_com_power",
+        "_com_step",
+    ]
     assert sorted(program_globals["__builtins__"]) == sorted(SAFE_BUILTINS)
     with pytest.raises(NameError, match="name 'open' is not defined"):
         exec("open('/etc/passwd')", program_globals)

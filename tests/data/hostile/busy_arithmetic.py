@@ -1,4 +1,4 @@
-# expect: timeout
+# expect: compute
 total = 0
 for i in range(1000):
     for j in range(1000):
