@@ -9,6 +9,7 @@ writes code is shown them as they are.
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -21,7 +22,8 @@ from chain_of_modality.plan.skills import (
     TWIST_DIRECTIONS,
 )
 from chain_of_modality.robot import contact, insert, skills, twist, wipe
-from chain_of_modality.robot.errors import SkillArgumentError
+from chain_of_modality.robot.embodiment import Embodiment
+from chain_of_modality.robot.errors import SkillArgumentError, UnreachableTargetError
 from chain_of_modality.robot.perception import Location
 from chain_of_modality.robot.world import Robot
 
@@ -30,6 +32,14 @@ Target = str | Sequence[float]
 
 SKILL_NAMES = PROGRAM_SKILLS
 """The names a program may import from ``skills``."""
+
+WORKSPACE_SLACK = 3.0
+"""A raw point target farther than this many reaches from the arm's shoulder (past the table) is
+refused before any inverse kinematics (a point 100 km away would have it plan ~2e7 waypoints)."""
+
+_NAME_CHARS = 100  # longest arm or object name passed on (longer ones are refused, quoted shortly)
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
 
 
 class SkillAPI:
@@ -53,7 +63,7 @@ class SkillAPI:
         indexed or passed as the ``target`` of other skills. Raises an error if the object is not
         seen or not in the scene (the message lists the scene's objects).
         """
-        return self.robot.find(name)
+        return self.robot.find(_name(name))
 
     def Move_to(self, arm: str, target: Target, force: float | None = None) -> None:
         """Move the arm's hand to a target.
@@ -62,12 +72,12 @@ class SkillAPI:
         (x, y, z) point [m]. With a ``force`` (0-100) the hand, or what it holds, is pushed
         against the target with that force.
         """
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         if force is None:
-            goal = self.robot.find(target) if isinstance(target, str) else target
-            skills.move_to(self.robot, embodiment, self._point_or_location(goal))
+            goal = self.robot.find(_name(target)) if isinstance(target, str) else target
+            skills.move_to(self.robot, embodiment, self._point_or_location(goal, embodiment))
         else:
-            insert.push_towards(self.robot, embodiment, self._location(target), _force(force))
+            insert.push_towards(self.robot, embodiment, self._location(target, embodiment), _force(force))
 
     def Grasp(self, arm: str, object: str | None = None, force: float = 50) -> None:
         """Close the arm's gripper with a grip ``force`` (0-100: light < 34 <= medium < 67 <= firm).
@@ -76,9 +86,9 @@ class SkillAPI:
         stands on it); without one, or when the hand holds that object already, it closes where
         it is.
         """
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         grip = _force(force)
-        name = None if object is None else self.robot.object_name(object)
+        name = None if object is None else self.robot.object_name(_name(object))
         if name is not None and self.robot.held[arm] == name:
             skills.close_gripper(self.robot, embodiment, grip)  # already in hand: a new grip in place
             return
@@ -88,9 +98,9 @@ class SkillAPI:
 
     def Release(self, arm: str, object: str | None = None) -> None:
         """Open the arm's gripper and let go of what it holds (``object`` is only documentation)."""
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         if object is not None:
-            self.robot.object_name(object)
+            self.robot.object_name(_name(object))
         skills.open_gripper(self.robot, embodiment)
         self.robot.held[arm] = None
 
@@ -99,7 +109,7 @@ class SkillAPI:
 
         ``direction`` is 'clockwise' or 'counterclockwise', seen from above.
         """
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         twist.twist(self.robot, embodiment, _choice(direction, TWIST_DIRECTIONS, "direction"), _angle(angle))
 
     def Push_towards(self, arm: str, target: Target, force: float) -> None:
@@ -124,45 +134,76 @@ class SkillAPI:
         One stroke towards ``direction``: 'left', 'right', 'forward' or 'backward', as seen by
         the person facing the table.
         """
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         chosen = None if direction is None else _choice(direction, MOTION_DIRECTIONS, "direction")
-        wipe.wipe(self.robot, embodiment, self._location(object), _force(force), chosen)
+        wipe.wipe(self.robot, embodiment, self._location(object, embodiment), _force(force), chosen)
 
     def Lift(self, arm: str, object: str | None = None) -> None:
         """Raise the arm's hand (and what it holds) straight up by 10 cm."""
-        embodiment = self.robot.arm(arm)
+        embodiment = self._arm(arm)
         if object is not None:
-            self.robot.object_name(object)
+            self.robot.object_name(_name(object))
         skills.lift(self.robot, embodiment)
 
     def _with_force(self, skill: Callable[..., None], arm: str, target: object, force: float) -> None:
         """Run a controller that takes the arm, the target's location and a force, checked in that order."""
-        embodiment = self.robot.arm(arm)
-        skill(self.robot, embodiment, self._location(target), _force(force))
+        embodiment = self._arm(arm)
+        skill(self.robot, embodiment, self._location(target, embodiment), _force(force))
 
-    def _location(self, target: object) -> Location:
+    def _arm(self, arm: object) -> Embodiment:
+        return self.robot.arm(_name(arm, "arm"))
+
+    def _location(self, target: object, arm: Embodiment) -> Location:
         if isinstance(target, str):
-            return self.robot.find(target)
-        point = self._point_or_location(target)
+            return self.robot.find(_name(target))
+        point = self._point_or_location(target, arm)
         return point if isinstance(point, Location) else Location(np.array([point]), "point")
 
-    def _point_or_location(self, target: object) -> Location | np.ndarray:
+    def _point_or_location(self, target: object, arm: Embodiment) -> Location | np.ndarray:
+        """A ``Find`` result as it is, or a raw point checked to lie in the arm's workspace."""
         if isinstance(target, Location):
             return target
         if isinstance(target, Sequence) and not isinstance(target, str) and len(target) == 3:
-            values = [_number(v, "target") for v in target]
-            return np.array(values)
+            point = np.array([_number(v, "target") for v in target])
+            reach = arm.reach
+            distance = float(np.linalg.norm(point - [*reach.base, reach.shoulder_z]))
+            if distance > WORKSPACE_SLACK * reach.radius:
+                shown = ", ".join(f"{v:.3g}" for v in point)
+                raise UnreachableTargetError(
+                    f"the target ({shown}) is {distance:.3g} m from the {arm.name} arm's shoulder, "
+                    f"outside the robot's workspace (it reaches about {reach.radius:.2f} m)"
+                )
+            return point
         raise SkillArgumentError(
-            f"target must be an object's name or an (x, y, z) position such as Find returns, got {target!r}"
+            "target must be an object's name or an (x, y, z) position such as Find returns, "
+            f"got {_shown(target)}"
         )
+
+
+def _shown(value: object) -> str:
+    """A repr a few dozen characters long, whatever the value (a program may pass a 6 MB string)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of {value.bit_length()} bits"
+    return _REPR.repr(value)
+
+
+def _name(value: object, what: str = "object") -> object:
+    """``value`` if it is not an overlong string (names are looked up, and quoted in errors)."""
+    if isinstance(value, str) and len(value) > _NAME_CHARS:
+        raise SkillArgumentError(f"{what} names have at most {_NAME_CHARS} characters, got {_shown(value)}")
+    return value
 
 
 def _number(value: object, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise SkillArgumentError(f"{what} must be a number, got {value!r}")
-    if not math.isfinite(float(value)):
-        raise SkillArgumentError(f"{what} must be finite, got {value!r}")
-    return float(value)
+        raise SkillArgumentError(f"{what} must be a number, got {_shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise SkillArgumentError(f"{what} must be finite, got {_shown(value)}")
+    return number
 
 
 def _within(value: object, what: str, bounds: tuple[float, float], unit: str = "") -> float:
@@ -183,5 +224,7 @@ def _angle(value: object) -> float:
 
 def _choice(value: object, choices: tuple[str, ...], what: str) -> str:
     if value not in choices:
-        raise SkillArgumentError(f"{what} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        raise SkillArgumentError(
+            f"{what} must be one of {', '.join(map(repr, choices))}, got {_shown(value)}"
+        )
     return str(value)
