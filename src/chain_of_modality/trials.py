@@ -33,6 +33,17 @@ _SHADOW_SIZE = 1024  # [px] gym-aloha's 4096 shadow map makes a video frame 3x s
 FACTORY = f"{__name__}:make_trial"
 """Import path of the sandbox factory of robot trials."""
 
+CALLS_PER_STEP = 4
+"""Skill calls a trial allows for each step of the task's plan (a model's program may ``Find`` and
+``Move_to`` before each step), plus ``CALLS_MARGIN``."""
+CALLS_MARGIN = 20
+SIM_SECONDS_PER_STEP = 20.0
+"""[s] simulated time a trial allows for each step of the task's plan (the oracles use 1-2 s a
+step), plus ``SIM_SECONDS_MARGIN``."""
+SIM_SECONDS_MARGIN = 60.0
+CUT_SHORT = ("budget", "compute", "timeout", "memory", "syscall", "crash")
+"""Stop reasons of a program that a limit or the sandbox cut short (``com execute`` exits 1)."""
+
 
 class NotARobotTaskError(ChainOfModalityError):
     """The task has no robot side (no success check, no oracle); the message lists those that do."""
@@ -90,6 +101,10 @@ class Trial:
     def namespace(self) -> dict[str, Callable[..., object]]:
         """The skills a program may import."""
         return SkillAPI(self.robot).namespace()
+
+    def clock(self) -> float:
+        """Simulated seconds so far, for the sandbox's budget of simulated time."""
+        return self.robot.sim.time
 
     def finish(self, error: str | None) -> dict[str, Any]:
         """The outcome (even after an error: what the physics did until then), video written."""
@@ -154,9 +169,11 @@ class TrialResult:
     measures: dict[str, Any] = field(default_factory=dict)
     sim_seconds: float | None = None
     real_time_factor: float | None = None
+    log: str = ""
+    seconds: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
-        """Plain JSON types."""
+        """Plain JSON types; ``log`` is what the program printed (escaped, bounded)."""
         return {
             "trial": self.index,
             "success": self.success,
@@ -167,6 +184,8 @@ class TrialResult:
             "measures": self.measures,
             "sim_seconds": self.sim_seconds,
             "real_time_factor": self.real_time_factor,
+            "seconds": round(self.seconds, 2),
+            "log": self.log,
             "variation": self.variation,
         }
 
@@ -193,6 +212,32 @@ def trial_variations(
     return [side.trial_variation(base, rng, unseen, robot=robot) for rng in rngs]
 
 
+def trial_limits(
+    task: Task, variation: Variation, limits: Any = None, video: bool = False, find_model: bool = False
+) -> Any:
+    """The sandbox's limits for one trial: ``limits`` (default ``Limits()``) with the open budgets filled.
+
+    Skill calls and simulated seconds left None come from the length of the task's plan; writes
+    and the network stay allowed where the child needs them (a video; ``--find-vlm``'s model and
+    reply cache).
+    """
+    from chain_of_modality.codegen.sandbox import Limits
+
+    limits = limits or Limits()
+    steps = len(task.ground_truth_plan(variation).steps)
+    return dataclasses.replace(
+        limits,
+        skill_calls=CALLS_PER_STEP * steps + CALLS_MARGIN
+        if limits.skill_calls is None
+        else limits.skill_calls,
+        sim_seconds=SIM_SECONDS_PER_STEP * steps + SIM_SECONDS_MARGIN
+        if limits.sim_seconds is None
+        else limits.sim_seconds,
+        writes=limits.writes or video or find_model,
+        network=limits.network or find_model,
+    )
+
+
 def run_trial(
     source: str,
     task: Task,
@@ -203,12 +248,12 @@ def run_trial(
     limits: Any = None,
     find_model: FindModel | None = None,
 ) -> TrialResult:
-    """Run a program in one scene, in the sandbox.
+    """Run a program in one scene, in the sandbox, under :func:`trial_limits`.
 
     Raises:
         ProgramRejectedError: the program breaks a rule (nothing is run).
     """
-    from chain_of_modality.codegen.sandbox import Limits, run_program
+    from chain_of_modality.codegen.sandbox import run_program
 
     result = run_program(
         source,
@@ -221,7 +266,7 @@ def run_trial(
             "find_model": None if find_model is None else dataclasses.asdict(find_model),
         },
         SKILL_NAMES,
-        limits or Limits(),
+        trial_limits(task, variation, limits, video is not None, find_model is not None),
     )
     outcome = result.outcome or {}
     success = bool(outcome.get("success")) and result.completed
@@ -237,6 +282,8 @@ def run_trial(
         dict(outcome.get("measures", {})),
         outcome.get("sim_seconds"),
         outcome.get("real_time_factor"),
+        result.log,
+        result.seconds,
     )
 
 
@@ -252,6 +299,11 @@ class ExecutionReport:
     def successes(self) -> int:
         """Trials that succeeded."""
         return sum(trial.success for trial in self.trials)
+
+    @property
+    def cut_short(self) -> bool:
+        """Whether a limit or the sandbox stopped the program in some trial (see ``CUT_SHORT``)."""
+        return any(trial.stopped in CUT_SHORT for trial in self.trials)
 
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` document of ``com execute``."""

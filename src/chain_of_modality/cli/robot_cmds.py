@@ -28,6 +28,25 @@ RobotOption = Annotated[str, typer.Option("--robot", help="Robot to run on.")]
 TrialsOption = Annotated[int, typer.Option("--trials", min=1, help="Randomised scenes to run in.")]
 SceneSeedOption = Annotated[int, typer.Option("--seed", help="Seed of the scenes' randomisation.")]
 UnseenOption = Annotated[bool, typer.Option("--unseen", help="Objects never seen in a demonstration.")]
+ComputeOption = Annotated[
+    float,
+    typer.Option(
+        "--compute-seconds", min=0.1, help="CPU seconds of the program's own Python (skills excluded)."
+    ),
+]
+WallOption = Annotated[
+    float, typer.Option("--wall-seconds", min=1, help="Wall-clock limit of one trial's sandbox.")
+]
+SkillCallsOption = Annotated[
+    int | None,
+    typer.Option("--skill-calls", min=0, help="Skill calls a trial allows (default: from the task's plan)."),
+]
+SimSecondsOption = Annotated[
+    float | None,
+    typer.Option(
+        "--sim-seconds", min=0, help="Simulated seconds a trial allows (default: from the task's plan)."
+    ),
+]
 
 
 def oracle(task: Annotated[str, typer.Argument(help="Task whose hand-written program to print.")]) -> None:
@@ -55,7 +74,11 @@ def _trial_progress(total: int):
 
     def advance(result) -> None:
         mark = "ok  " if result.success else "FAIL"
-        progress.console.print(f"trial {result.index}: {mark} {result.detail}", markup=False)
+        progress.console.print(f"trial {result.index}: {mark} {result.detail}", markup=False, highlight=False)
+        for (
+            line
+        ) in result.log.splitlines():  # escaped by the sandbox: no control character reaches the terminal
+            progress.console.print(f"  program printed | {line}", markup=False, highlight=False)
         progress.advance(bar)
 
     return progress, advance
@@ -71,13 +94,32 @@ def execute(
     video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
     find_vlm: FindVlmOption = None,
     base_url: Annotated[str | None, typer.Option("--base-url", help="Server of --find-vlm's model.")] = None,
+    compute_seconds: ComputeOption = 5.0,
+    wall_seconds: WallOption = 600.0,
+    skill_calls: SkillCallsOption = None,
+    sim_seconds: SimSecondsOption = None,
     as_json: JsonLastOption = False,
 ) -> None:
-    """Run a program in randomised scenes of a task (in a sandbox) and print success per trial."""
+    """Run a program in randomised scenes of a task (in a sandbox) and print success per trial.
+
+    Exits 1 when a limit or the sandbox cut the program short in some trial.
+    """
+    from chain_of_modality.codegen.sandbox import Limits
+    from chain_of_modality.codegen.validate import MAX_SOURCE_CHARS, program_text
     from chain_of_modality.tasks import get_task
     from chain_of_modality.trials import execute as run
 
-    source = program.read_text(encoding="utf-8")
+    try:
+        with program.open("rb") as file:
+            source = program_text(file.read(4 * MAX_SOURCE_CHARS + 1))
+    except OSError as error:
+        raise typer.BadParameter(f"cannot read {program}: {error.strerror}", param_hint="PROGRAM") from None
+    limits = Limits(
+        wall_seconds=wall_seconds,
+        compute_seconds=compute_seconds,
+        skill_calls=skill_calls,
+        sim_seconds=sim_seconds,
+    )
     progress, advance = _trial_progress(trials)
     with progress:
         report = run(
@@ -88,13 +130,16 @@ def execute(
             robot,
             unseen,
             video=video,
+            limits=limits,
             progress=advance,
             find_model=_find_model(find_vlm, base_url),
         )
     if as_json:
         print(json.dumps(report.to_json()))
-        return
-    stdout.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})")
+    else:
+        stdout.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})", markup=False)
+    if report.cut_short:
+        raise typer.Exit(1)
 
 
 def run(
