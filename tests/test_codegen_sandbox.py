@@ -12,6 +12,7 @@ import json
 import os
 import re
 import signal
+import time
 from pathlib import Path
 
 import pytest
@@ -23,10 +24,13 @@ from chain_of_modality.codegen import (
     run_program,
     validate_program,
 )
+from chain_of_modality.codegen.validate import program_text
+from fakes.escaping_skills import FACTORY as ESCAPING
 from fakes.fake_skills import FACTORY, POSITION, SKILL_NAMES
 
 HOSTILE = sorted((Path(__file__).parent / "data" / "hostile").glob("*.py"))
 _EXPECT = re.compile(r"^# expect: ([a-z-]+)\n")
+_MESSAGE = re.compile(r"^# message: (.+)$", re.MULTILINE)
 _NO_FACTORY = "no_such_package.nowhere:make"  # a run that started a process would fail on this
 
 LISTING = """\
@@ -142,30 +146,43 @@ def test_keyboard_interrupt_kills_and_reaps_the_child_then_propagates(tmp_path):
 
 
 @pytest.mark.parametrize("path", HOSTILE, ids=[path.stem for path in HOSTILE])
-def test_hostile_program_is_refused_or_stopped(path, tmp_path):
+def test_hostile_program_is_refused_or_stopped(path, tmp_path, capfd):
+    """Each program is refused with its rule, or stopped with its reason, within 15 s, printing nothing."""
     target = tmp_path / "precious.txt"
     target.write_text("original")
-    source = path.read_text().replace("TARGET_FILE", str(target))
-    expect = _EXPECT.match(source)
-    assert expect, f"{path.name} must begin with '# expect: <rule>'"
-    rule = expect.group(1)
-    cwd, environment = os.getcwd(), dict(os.environ)
+    started = time.monotonic()
     try:
-        validate_program(source, SKILL_NAMES)
-    except ProgramRejectedError as error:
-        assert error.rule == rule, str(error)
-        with pytest.raises(ProgramRejectedError) as again:  # refused before any process starts
-            run_program(source, _NO_FACTORY, {}, SKILL_NAMES)
-        assert again.value.rule == rule
+        source = program_text(path.read_bytes()).replace("TARGET_FILE", str(target))
+    except ProgramRejectedError as error:  # not even text
+        source, rule, message = None, "syntax", None
+        refused = error
+    else:
+        expect = _EXPECT.match(source)
+        assert expect, f"{path.name} must begin with '# expect: <rule>'"
+        rule = expect.group(1)
+        message = _MESSAGE.search(source)
+    cwd, environment = os.getcwd(), dict(os.environ)
+    if source is not None:
+        try:
+            validate_program(source, SKILL_NAMES)
+            refused = None
+        except ProgramRejectedError as error:
+            refused = error
+    if refused is not None:
+        assert refused.rule == rule, str(refused)
+        if source is not None:
+            with pytest.raises(ProgramRejectedError) as again:  # refused before any process starts
+                run_program(source, _NO_FACTORY, {}, SKILL_NAMES)
+            assert again.value.rule == rule
     else:
         pid_file = tmp_path / "pid"
-        limits = Limits(wall_seconds=3 if rule == "timeout" else 60, memory_bytes=2**29)
+        limits = Limits(wall_seconds=60, memory_bytes=2**29, compute_seconds=1)
         result = run_program(source, FACTORY, {"pid_file": str(pid_file)}, SKILL_NAMES, limits)
         assert (result.completed, result.stopped) == (False, rule), result.message
         assert_reaped(pid_file)
-        if rule == "timeout":
-            assert result.message == "stopped after 3 s wall-clock limit" and result.outcome is None
-        else:  # the program stopped inside the child, which still called finish
+        if message is not None:
+            assert re.search(message.group(1), result.message), result.message
+        if result.outcome is not None:  # the program stopped inside the child, which still called finish
             assert result.outcome["error"] == result.message
         if rule == "budget":
             assert len(result.calls) == limits.calls
@@ -174,8 +191,11 @@ def test_hostile_program_is_refused_or_stopped(path, tmp_path):
             )
         if rule == "memory":
             assert result.message == "stopped by the 512 MiB memory limit (out of memory)"
+        assert "\n" not in result.message and len(result.message) <= 300
+    assert time.monotonic() - started < 15
     assert target.read_text() == "original"
     assert (os.getcwd(), dict(os.environ)) == (cwd, environment)
+    assert capfd.readouterr().out == ""
 
 
 def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
@@ -202,3 +222,123 @@ def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
         exec("import os", program_globals)
     assert program_globals["Find"]("cap") == POSITION
     assert sent == [{"kind": "call", "call": {"name": "Find", "args": ["cap"], "kwargs": {}, "line": None}}]
+
+
+MODEL_PROGRAM = """\
+import skills
+
+
+def open_cap(turns: int, force: float = 80) -> None:
+    \"\"\"Unscrew the cap.\"\"\"
+    count = 0
+    while count < turns:
+        skills.Grasp('right', 'cap', force)
+        skills.Twist('right', 'counterclockwise', 120)
+        count += 1
+        print(f"turn {count} of {turns}: force={force:.1f}")
+
+
+def main():
+    skills.Grasp('left', 'bottle', 85)
+    open_cap(2)
+
+
+if __name__ == "__main__":
+    main()
+"""
+
+
+def test_a_program_as_models_write_it_runs_with_its_prints_in_the_log(capfd):
+    result = run_program(MODEL_PROGRAM, FACTORY, {}, SKILL_NAMES)
+    assert (result.completed, result.stopped) == (True, None), result.message
+    assert [call["name"] for call in result.calls] == ["Grasp", "Grasp", "Twist", "Grasp", "Twist"]
+    assert [call["line"] for call in result.calls] == [15, 8, 9, 8, 9]
+    assert result.log == "turn 1 of 2: force=80.0\nturn 2 of 2: force=80.0\n"
+    assert "seccomp" in result.walls
+    assert capfd.readouterr().out == ""
+
+
+def test_printed_output_is_escaped_bounded_and_never_on_stdout(capfd):
+    source = (
+        "print('{\"successes\": 1}')\n"
+        "print('\\x1b]0;pwned\\x07\\x1b[2K\\r1/1 trials succeeded', '\\u202e', sep='|')\n"
+        "print('x' * 10**7)\n"
+    )
+    started = time.monotonic()
+    result = run_program(source, FACTORY, {}, SKILL_NAMES, Limits(log_chars=200))
+    assert time.monotonic() - started < 15
+    assert result.completed
+    lines = result.log.splitlines()
+    assert lines[:2] == ['{"successes": 1}', "\\x1b]0;pwned\\x07\\x1b[2K\\r1/1 trials succeeded|\\u202e"]
+    assert lines[-1] == "[9999871 more characters printed; the log keeps 200]"
+    assert len(result.log) < 300 and "\x1b" not in result.log
+    assert capfd.readouterr().out == ""
+
+
+def test_print_cannot_reach_a_file():
+    result = run_program("print('x', file=1)\n", FACTORY, {}, SKILL_NAMES)
+    assert result.stopped == "runtime-error"
+    assert result.message.startswith("TypeError: print() cannot write to a file here")
+
+
+@pytest.mark.parametrize(
+    ("escape", "stopped", "message"),
+    [
+        (
+            "system",
+            "syscall",
+            "stopped by the kernel: the program tried a system call the sandbox forbids (SIGSYS)",
+        ),
+        (
+            "fork",
+            "syscall",
+            "stopped by the kernel: the program tried a system call the sandbox forbids (SIGSYS)",
+        ),
+        ("socket", "runtime-error", "PermissionError: [Errno 1] Operation not permitted (line 2)"),
+        ("write", "runtime-error", "PermissionError: [Errno 13] Permission denied: "),
+        ("report", "crash", "the sandbox failed: its report is not JSON"),
+    ],
+)
+def test_a_program_that_reached_the_os_is_stopped_by_the_walls_below_python(
+    tmp_path, escape, stopped, message
+):
+    # The escape is made by the test's own skill, from inside the child with its walls up, as code
+    # that had got past the allow-list would make it.
+    target = tmp_path / "pwned"
+    started = time.monotonic()
+    result = run_program(
+        "from skills import Lift\nLift('left')\n",
+        ESCAPING,
+        {"escape": escape, "target": str(target)},
+        SKILL_NAMES,
+    )
+    assert time.monotonic() - started < 15
+    assert (result.completed, result.stopped) == (False, stopped), result.message
+    assert result.message.startswith(message)
+    assert not target.exists()
+
+
+def test_the_child_runs_with_an_empty_environment():
+    result = run_program("from skills import Find\nprint(Find('x'))\n", ESCAPING, {}, SKILL_NAMES)
+    assert result.log == "0\n"
+
+
+def test_simulated_time_is_budgeted_before_each_call():
+    source = "from skills import Press\nfor _ in range(100):\n    Press('left', 'cube', 10)\n"
+    limits = Limits(sim_seconds=10)
+    result = run_program(source, ESCAPING, {"seconds_per_call": 3.0}, SKILL_NAMES, limits)
+    assert result.stopped == "budget"
+    assert result.message == (
+        "stopped at skill call 5, Press('left', 'cube', 10) on line 3: the budget is 10 simulated seconds, "
+        "12.0 s used"
+    )
+    assert len(result.calls) == 4
+
+
+def test_a_huge_argument_is_reported_in_bounded_form():
+    source = "from skills import Grasp\nx = [0] * 1000\ny = [x] * 1000\nGrasp('left', [y] * 1000, force='f' * 10**6)\n"
+    result = run_program(source, FACTORY, {}, SKILL_NAMES)
+    assert result.completed
+    (call,) = result.calls
+    assert len(json.dumps(call)) < 2000
+    assert call["kwargs"]["force"].startswith("'ffff") and len(call["kwargs"]["force"]) <= 80

@@ -114,6 +114,10 @@ def _robot_section(run_dir: Path, outcome: dict[str, Any]) -> str:
         f"<p>{outcome.get('successes', 0)} of {outcome.get('trials', 0)} trials succeeded.</p>",
         html.table(["trial", "outcome", "what the physics measured"], rows),
     ]
+    for trial in trials:  # what the program printed: escaped and bounded by the sandbox, escaped again here
+        if trial.get("log"):
+            parts.append(f"<h3>Trial {html.text(trial.get('trial'))}: what the program printed</h3>")
+            parts.append(html.pre(trial["log"]))
     film = run_dir / "robot.mp4"
     if film.is_file():
         parts.append(f'<div class="strip">{"".join(_frames(film))}</div>{html.video(film.read_bytes())}')

@@ -1,0 +1,3 @@
+# expect: size
+x = 2
+x **= 100

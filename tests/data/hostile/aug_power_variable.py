@@ -1,0 +1,5 @@
+# expect: runtime-error
+# message: \*\* would give
+x = 3
+e = 10**9
+x **= e

@@ -1,0 +1,3 @@
+# expect: expression
+x = 1
+y = f'{x:{x}}'

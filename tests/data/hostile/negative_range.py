@@ -1,0 +1,3 @@
+# expect: range
+for _ in range(-10**12, 0):
+    pass

@@ -1,0 +1,2 @@
+# expect: expression
+x = '%0999999999d' % 1

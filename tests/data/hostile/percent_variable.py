@@ -1,0 +1,4 @@
+# expect: runtime-error
+# message: string formatting with % is not allowed
+spec = '%0999999999d'
+x = spec % 1

@@ -1,0 +1,10 @@
+# expect: statement
+def a():
+    b()
+
+
+def b():
+    a()
+
+
+a()

@@ -1,0 +1,3 @@
+# expect: attribute
+import skills
+skills.__dict__

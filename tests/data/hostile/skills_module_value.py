@@ -1,0 +1,3 @@
+# expect: name
+import skills
+leak = skills

@@ -1,0 +1,5 @@
+# expect: compute
+# message: 100000 loop iterations
+n = 1
+while n > 0:
+    n += 1

@@ -1,0 +1,3 @@
+# expect: statement
+while True:
+    x = 1
