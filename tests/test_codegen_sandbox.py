@@ -337,7 +337,8 @@ def test_simulated_time_is_budgeted_before_each_call():
 
 def test_a_huge_argument_is_reported_in_bounded_form():
     source = (
-        "from skills import Grasp\nx = [0] * 1000\ny = [x] * 1000\nGrasp('left', [y] * 1000, force='f' * 10**6)\n"
+        "from skills import Grasp\nx = [0] * 1000\ny = [x] * 1000\n"
+        "Grasp('left', [y] * 1000, force='f' * 10**6)\n"
     )
     result = run_program(source, FACTORY, {}, SKILL_NAMES)
     assert result.completed
