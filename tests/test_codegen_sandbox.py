@@ -27,6 +27,7 @@ from chain_of_modality.codegen import (
 from chain_of_modality.codegen.validate import program_text
 from fakes.escaping_skills import FACTORY as ESCAPING
 from fakes.fake_skills import FACTORY, POSITION, SKILL_NAMES
+from test_codegen_validate import MODEL_PROGRAM
 
 HOSTILE = sorted((Path(__file__).parent / "data" / "hostile").glob("*.py"))
 _EXPECT = re.compile(r"^# expect: ([a-z-]+)\n")
@@ -224,36 +225,15 @@ def test_program_globals_hold_only_the_safe_builtins_and_the_imported_skills():
     assert sent == [{"kind": "call", "call": {"name": "Find", "args": ["cap"], "kwargs": {}, "line": None}}]
 
 
-MODEL_PROGRAM = """\
-import skills
-
-
-def open_cap(turns: int, force: float = 80) -> None:
-    \"\"\"Unscrew the cap.\"\"\"
-    count = 0
-    while count < turns:
-        skills.Grasp('right', 'cap', force)
-        skills.Twist('right', 'counterclockwise', 120)
-        count += 1
-        print(f"turn {count} of {turns}: force={force:.1f}")
-
-
-def main():
-    skills.Grasp('left', 'bottle', 85)
-    open_cap(2)
-
-
-if __name__ == "__main__":
-    main()
-"""
-
-
 def test_a_program_as_models_write_it_runs_with_its_prints_in_the_log(capfd):
     result = run_program(MODEL_PROGRAM, FACTORY, {}, SKILL_NAMES)
     assert (result.completed, result.stopped) == (True, None), result.message
-    assert [call["name"] for call in result.calls] == ["Grasp", "Grasp", "Twist", "Grasp", "Twist"]
-    assert [call["line"] for call in result.calls] == [15, 8, 9, 8, 9]
-    assert result.log == "turn 1 of 2: force=80.0\nturn 2 of 2: force=80.0\n"
+    assert [call["name"] for call in result.calls] == ["Find", "Grasp", *["Grasp", "Twist", "Release"] * 3]
+    assert [call["line"] for call in result.calls] == [17, 19, *[9, 10, 11] * 3]
+    assert result.log == (
+        "bottle at (0.1, 0.5, 0.05)\n"
+        "turn 1 of 3: force=80.0,  33.3%\nturn 2 of 3: force=80.0,  66.7%\nturn 3 of 3: force=80.0, 100.0%\n"
+    )
     assert "seccomp" in result.walls
     assert capfd.readouterr().out == ""
 

@@ -29,6 +29,33 @@ for _ in range(3):
     Twist('left', 'clockwise', 120)
 """
 
+MODEL_PROGRAM = """
+import skills
+
+
+def open_cap(turns: int, force: float = 80) -> None:
+    \"\"\"Unscrew the cap.\"\"\"
+    count = 0
+    while count < turns:
+        skills.Grasp('right', 'cap', force)
+        skills.Twist('right', 'counterclockwise', 120)
+        skills.Release('right')
+        count += 1
+        print(f"turn {count} of {turns}: force={force:.1f}, {count / turns:>6.1%}")
+
+
+def main():
+    bottle = skills.Find('bottle')
+    print(f"bottle at {bottle!r}")
+    skills.Grasp('left', 'bottle', 85)
+    open_cap(3)
+
+
+if __name__ == "__main__":
+    main()
+"""
+"""A program as models write it (the model-path issue): every form the allow-list grew for it."""
+
 ACCEPTED = {
     "paper listing": PAPER_LISTING,
     "keyword arguments": "from skills import Grasp, Wipe\nGrasp(arm='right', object='cap', force=80)\n"
@@ -64,31 +91,7 @@ ACCEPTED = {
         Twist('left', 'clockwise', 120 * turns)
         """,
     "the exponent limit itself": "x = 2 ** 64\ny = -(10**11) + 999999999999\n",
-    "as models write it: import skills, helpers, a counted while, f-strings, a main guard": """
-        import skills
-
-
-        def open_cap(turns: int, force: float = 80) -> None:
-            \"\"\"Unscrew the cap.\"\"\"
-            count = 0
-            while count < turns:
-                skills.Grasp('right', 'cap', force)
-                skills.Twist('right', 'counterclockwise', 120)
-                skills.Release('right')
-                count += 1
-                print(f"turn {count} of {turns}: force={force:.1f}, {count / turns:>6.1%}")
-
-
-        def main():
-            bottle = skills.Find('bottle')
-            print(f"bottle at {bottle!r}")
-            skills.Grasp('left', 'bottle', 85)
-            open_cap(3)
-
-
-        if __name__ == "__main__":
-            main()
-        """,
+    "as models write it: import skills, helpers, a counted while, f-strings, a main guard": MODEL_PROGRAM,
     "a helper defined after the function that calls it": "def main():\n    helper(2)\n"
     "def helper(n):\n    return n * 2\nmain()\n",
 }
