@@ -40,7 +40,7 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
         "print('\\x1b]0;pwned\\x07\\x1b[2K\\r1/1 trials succeeded')\n"
         "print('x' * 10**7)\n"
         "Press('left', 'red_cube', 20)\n"
-        "Push_towards('right', (100000.0, 0.0, 0.1), 50)\n"
+        "Push_towards('right', (1e300, 0.0, 0.1), 50)\n"
     )
     result, seconds = execute(program)
     assert seconds < 15 and result.returncode == 0, result.stderr
@@ -55,6 +55,7 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
     )
     assert trial["log"].endswith("more characters printed; the log keeps 10000]\n")
     assert "\x1b" not in result.stderr and "  program printed | \\x1b]0;pwned" in result.stderr
+    assert "overflow" not in result.stderr
 
 
 def test_a_compute_bomb_stops_in_seconds_and_exits_1(tmp_path):

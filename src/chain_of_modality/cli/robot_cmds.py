@@ -94,7 +94,7 @@ def execute(
     video: Annotated[Path | None, typer.Option("--video", help="Film the first trial to this .mp4.")] = None,
     find_vlm: FindVlmOption = None,
     base_url: Annotated[str | None, typer.Option("--base-url", help="Server of --find-vlm's model.")] = None,
-    compute_seconds: ComputeOption = 5.0,
+    compute_seconds: ComputeOption = 3.0,
     wall_seconds: WallOption = 600.0,
     skill_calls: SkillCallsOption = None,
     sim_seconds: SimSecondsOption = None,

@@ -93,7 +93,7 @@ class Limits:
     wall_seconds: float = 600.0
     skill_calls: int | None = None
     memory_bytes: int = 4 * 2**30
-    compute_seconds: float = 5.0
+    compute_seconds: float = 3.0
     loop_steps: int = 100_000
     sim_seconds: float | None = None
     log_chars: int = 10_000

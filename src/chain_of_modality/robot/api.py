@@ -166,7 +166,7 @@ class SkillAPI:
         if isinstance(target, Sequence) and not isinstance(target, str) and len(target) == 3:
             point = np.array([_number(v, "target") for v in target])
             reach = arm.reach
-            distance = float(np.linalg.norm(point - [*reach.base, reach.shoulder_z]))
+            distance = math.dist(point.tolist(), [*reach.base, reach.shoulder_z])  # no overflow at 1e300
             if distance > WORKSPACE_SLACK * reach.radius:
                 shown = ", ".join(f"{v:.3g}" for v in point)
                 raise UnreachableTargetError(
@@ -187,9 +187,15 @@ def _shown(value: object) -> str:
     return _REPR.repr(value)
 
 
-def _name(value: object, what: str = "object") -> object:
-    """``value`` if it is not an overlong string (names are looked up, and quoted in errors)."""
-    if isinstance(value, str) and len(value) > _NAME_CHARS:
+def _name(value: object, what: str = "object") -> str:
+    """``value`` if it is a string of sane length (names are looked up, and quoted in errors).
+
+    Checked here, in a bounded repr, so that no error down the line quotes a 6 MB string or a
+    nested list of a billion items in full.
+    """
+    if not isinstance(value, str):
+        raise SkillArgumentError(f"{what} names are strings, got {_shown(value)}")
+    if len(value) > _NAME_CHARS:
         raise SkillArgumentError(f"{what} names have at most {_NAME_CHARS} characters, got {_shown(value)}")
     return value
 
