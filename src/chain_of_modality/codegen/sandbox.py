@@ -530,7 +530,9 @@ def _bounded_range(limit: int) -> Callable[..., range]:
         except OverflowError:
             length = math.inf
         if length > limit:
-            raise ValueError(f"range() of {length} numbers; at most {limit} are allowed")
+            raise _ComputeExceeded(
+                f"stopped by the compute budget: range() of {length} numbers; at most {limit}"
+            )
         return numbers
 
     return bounded
@@ -540,7 +542,10 @@ def _round(number: Any, ndigits: Any = None) -> Any:
     if ndigits is None:
         return round(number)
     if isinstance(ndigits, int) and abs(ndigits) > MAX_ROUND_DIGITS:
-        raise ValueError(f"round() takes at most {MAX_ROUND_DIGITS} digits either way, got {_short(ndigits)}")
+        raise _ComputeExceeded(
+            f"stopped by the compute budget: round() to {_short(ndigits)} digits; "
+            f"at most {MAX_ROUND_DIGITS} either way"
+        )
     return round(number, ndigits)
 
 
@@ -551,13 +556,16 @@ def _power(base: Any, exponent: Any) -> Any:
         and exponent > 0
         and exponent * abs(base).bit_length() > _POWER_BITS
     ):
-        raise OverflowError(f"** would give a number of about {exponent * abs(base).bit_length()} bits")
+        bits = exponent * abs(base).bit_length()
+        raise _ComputeExceeded(f"stopped by the compute budget: ** would give a number of about {bits} bits")
     return base**exponent
 
 
 def _modulo(left: Any, right: Any) -> Any:
     if isinstance(left, str):
-        raise TypeError("string formatting with % is not allowed (use an f-string)")
+        raise _ComputeExceeded(
+            "stopped by the compute budget: string formatting with % is not allowed (use an f-string)"
+        )
     return left % right
 
 

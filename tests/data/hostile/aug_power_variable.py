@@ -1,4 +1,4 @@
-# expect: runtime-error
+# expect: compute
 # message: \*\* would give
 x = 3
 e = 10**9

@@ -1,4 +1,4 @@
-# expect: runtime-error
+# expect: compute
 # message: \*\* would give a number of about
 x = 2
 for _ in range(10):

@@ -1,4 +1,4 @@
-# expect: runtime-error
-# message: round\(\) takes at most 30 digits
+# expect: compute
+# message: round\(\) to -1000000000 digits; at most 30 either way
 d = -10**9
 x = round(7, d)
