@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from test_cli import assert_user_error, com
 
 TASK = "press_cube"  # 3 plan steps: a budget of 4 * 3 + 20 = 32 skill calls
@@ -58,35 +60,46 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
     assert "overflow" not in result.stderr
 
 
-def test_a_compute_bomb_stops_in_seconds_and_exits_1(tmp_path):
-    program = tmp_path / "bomb.py"
-    program.write_text("n = 2\nfor _ in range(40):\n    n = n * n\nprint(n)\n")
-    result, seconds = execute(program, "--compute-seconds", "1")
-    assert seconds < 15 and result.returncode == 1, result.stderr
+@pytest.mark.parametrize(
+    ("source", "options", "rc", "stopped", "calls", "message"),
+    [
+        (
+            "n = 2\nfor _ in range(40):\n    n = n * n\nprint(n)\n",
+            ("--compute-seconds", "1"),
+            1,
+            "compute",
+            0,
+            "stopped by the compute budget: 1 s of CPU in the program's own Python (line 3)",
+        ),
+        (
+            "from skills import Release\nfor _ in range(500):\n    Release('left')\n",
+            (),
+            1,
+            "budget",
+            32,
+            "stopped at skill call 33, Release('left') on line 3: the budget is 32 calls",
+        ),
+        (
+            "from skills import Press\nPress('left', 'cube' * 10**6, 50)\n",
+            (),
+            0,
+            "skill-error",
+            1,
+            "Press('left', 'cubecubecubecubecubecubecubecubecubec...becubecu...) failed on line 2: "
+            "object names have at most 100 characters, got 'cubecubecub",
+        ),
+    ],
+    ids=["compute-bomb", "500-legal-calls", "6-MB-argument"],
+)
+def test_a_bound_stops_the_program_in_seconds(tmp_path, source, options, rc, stopped, calls, message):
+    program = tmp_path / "program.py"
+    program.write_text(source)
+    result, seconds = execute(program, *options)
+    assert seconds < 15 and result.returncode == rc, result.stderr
     (trial,) = the_json_line(result)["per_trial"]
-    assert trial["stopped"] == "compute" and trial["message"].startswith("stopped by the compute budget")
-    assert trial["log"] == ""
-
-
-def test_500_legal_calls_stop_at_the_tasks_budget(tmp_path):
-    program = tmp_path / "many.py"
-    program.write_text("from skills import Release\nfor _ in range(500):\n    Release('left')\n")
-    result, seconds = execute(program)
-    assert seconds < 15 and result.returncode == 1, result.stderr
-    (trial,) = the_json_line(result)["per_trial"]
-    assert (trial["stopped"], trial["calls"]) == ("budget", 32)
-    assert trial["message"] == "stopped at skill call 33, Release('left') on line 3: the budget is 32 calls"
-
-
-def test_a_huge_argument_gives_a_short_error(tmp_path):
-    program = tmp_path / "huge.py"
-    program.write_text("from skills import Press\nPress('left', 'cube' * 10**6, 50)\n")
-    result, seconds = execute(program)
-    assert seconds < 15 and result.returncode == 0, result.stderr
-    (trial,) = the_json_line(result)["per_trial"]
-    assert trial["stopped"] == "skill-error"
-    assert "object names have at most 100 characters, got 'cubecubecub" in trial["message"]
-    assert len(trial["message"]) <= 300 and len(result.stderr) < 5000
+    assert (trial["stopped"], trial["calls"], trial["log"]) == (stopped, calls, "")
+    assert trial["message"].startswith(message) and len(trial["message"]) <= 300
+    assert len(result.stderr) < 5000
 
 
 def test_a_program_that_is_not_utf8_is_refused_in_one_line(tmp_path):
