@@ -36,6 +36,7 @@ import resource
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -679,7 +680,9 @@ def _execute(
     """Run the program; returns (stopped rule, message), both None when it ran to its end."""
     body = [node for node in tree.body if not isinstance(node, ast.ImportFrom)]
     module = ast.fix_missing_locations(_Instrument().visit(ast.Module(body=body, type_ignores=[])))
-    code = compile(module, _FILENAME, "exec")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)
+        code = compile(module, _FILENAME, "exec")
     sys.setrecursionlimit(_RECURSION_LIMIT)
     try:
         budget.start()

@@ -20,6 +20,7 @@ from __future__ import annotations
 import ast
 import math
 import re
+import warnings
 from collections.abc import Collection
 from typing import NoReturn
 
@@ -134,7 +135,9 @@ def validate_program(source: str, skills: Collection[str], *, max_range: int = 1
     try:
         tree = ast.fix_missing_locations(_Normaliser(frozenset(skills)).visit(tree))
         _Checker(source, frozenset(skills), max_range).module(tree)
-        compile(tree, "<program>", "exec")  # the compiler's own limits, e.g. more than 20 nested blocks
+        with warnings.catch_warnings():  # "perhaps you missed a comma?" is no business of the host's stderr
+            warnings.simplefilter("ignore", SyntaxWarning)
+            compile(tree, "<program>", "exec")  # the compiler's own limits, e.g. more than 20 nested blocks
     except (RecursionError, MemoryError):
         raise ProgramRejectedError("size", None, "the program is too large or too deeply nested") from None
     except SyntaxError as error:
