@@ -91,3 +91,57 @@ def test_moves_and_twists_without_a_hold_or_force_are_rest() -> None:
     )
     assert [(c.arm, c.steps, c.audible) for c in contractions(plan)] == [("left", (3,), True)]
     assert armband_arm(plan) == "left"
+
+
+def _acting_arms(task_name: str, variation) -> set[str]:
+    """The arms a variation says do the work the force stage must read (both where the work is shared)."""
+    if task_name == "open_bottle":
+        return {"left" if variation.holding_arm == "right" else "right"}
+    if task_name in ("insert_plug", "wipe_board"):
+        return {variation.arm}
+    if task_name in ("press_cube", "play_drum"):
+        counts = {arm: variation.arms.count(arm) for arm in ("left", "right")}
+        return {arm for arm, count in counts.items() if count == max(counts.values())}
+    return {"left", "right"}
+
+
+_ACTING_OVERRIDES = {
+    "open_bottle": [{"twists": t, "holding_arm": h} for t in range(1, 6) for h in ("left", "right")],
+    "insert_plug": [{"arm": "left"}, {"arm": "right"}],
+    "wipe_board": [{"arm": "left"}, {"arm": "right"}],
+    "press_cube": [{"arm": a} for a in ("left", "right", "nearest")],
+    "play_drum": [{"hands": h} for h in ("left", "right", "both")],
+}
+
+
+def test_the_armband_is_on_the_acting_arm_in_every_task_seed_and_twist_count() -> None:
+    from itertools import chain
+
+    import numpy as np
+
+    from chain_of_modality.tasks import TASKS
+
+    checked = 0
+    for name, task in TASKS.items():
+        for overrides in chain([{}], _ACTING_OVERRIDES.get(name, [])):
+            for seed in range(12):
+                variation = task.variation(np.random.default_rng(seed), **overrides)
+                plan = task.ground_truth_plan(variation)
+                arm = armband_arm(plan)
+                assert arm in _acting_arms(name, variation), (name, overrides, seed, plan.to_text())
+                assert force_event_count(plan, arm) >= 1, (name, overrides, seed)
+                checked += 1
+    assert checked == 12 * (len(TASKS) + sum(map(len, _ACTING_OVERRIDES.values())))
+
+
+def test_with_one_twist_the_armband_is_on_the_twisting_arm_not_the_holding_one() -> None:
+    for holding, twisting in (("left", "right"), ("right", "left")):
+        plan = _plan(
+            f"""
+            Grasp(arm='{holding}', object='bottle', force=85)
+            Grasp(arm='{twisting}', object='cap', force=60)
+            Twist(arm='{twisting}', direction='counterclockwise', angle=180)
+            Release(arm='{twisting}', object='cap')
+            """
+        )
+        assert armband_arm(plan) == twisting

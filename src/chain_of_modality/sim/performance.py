@@ -267,10 +267,16 @@ def force_event_count(plan: TaskPlan, arm: str | None = None) -> int:
 
 
 def armband_arm(plan: TaskPlan) -> str:
-    """The acting arm, which wears the armband: the one with more contractions (right on a tie)."""
-    counts = {arm: 0 for arm in ARMS}
+    """The acting arm, which wears the armband: the arm whose effort the force stage must read.
+
+    That is the arm with more contractions; on a tie, the one doing more within them (a grip that
+    twists a cap, not the bare hold of the bottle: with one twist both arms contract once, and an
+    armband on the holding arm would hide the twist); right when they still tie.
+    """
+    counts = {arm: [0, 0] for arm in ARMS}  # [contractions, steps beyond the grasp]
     for contraction in contractions(plan):
-        counts[contraction.arm] += 1
+        counts[contraction.arm][0] += 1
+        counts[contraction.arm][1] += sum(plan.steps[i].skill != "Grasp" for i in contraction.steps)
     return "left" if counts["left"] > counts["right"] else "right"
 
 
