@@ -1,15 +1,18 @@
 """The ``com`` app: its commands in the order ``com --help`` lists them, and :func:`main`.
 
-Every user error (a `ChainOfModalityError`) becomes one line on stderr and exit code 2.
+Exit codes, the same for every command: 0 the job did what was asked, 1 it ran but the result is a
+failure (a trial failed, an empty plan, a benchmark unit that errored), 2 bad input or usage (a
+`ChainOfModalityError` or a bad option, as one line ``error: ...`` on stderr).
 """
 
 from __future__ import annotations
 
 import sys
 import warnings
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
+from typer._click.exceptions import NoArgsIsHelpError, UsageError  # typer vendors click since 0.2x
 
 from chain_of_modality import __version__
 from chain_of_modality.cli import bench_cmds, demo_cmds, plan_cmds, report_cmds, robot_cmds
@@ -60,8 +63,10 @@ def main() -> None:
     """Entry point of the ``com`` script: user errors become one line and exit code 2."""
     warnings.simplefilter("default")
     warnings.showwarning = _show_warning
+    command = typer.main.get_command(app)
+    show_flags_as_flags(command)
     try:
-        code = app(standalone_mode=False)  # a typer.Exit(code) inside a command comes back as its code
+        code = command.main(prog_name="com", standalone_mode=False)  # a typer.Exit(code) comes back as code
     except ChainOfModalityError as error:
         stderr.print(f"error: {error}", markup=False)
         sys.exit(2)
@@ -70,10 +75,24 @@ def main() -> None:
     except typer.Abort:
         stderr.print("aborted")
         sys.exit(130)
-    except typer.TyperException as error:  # usage errors: bad options, missing arguments
+    except NoArgsIsHelpError as error:  # ``com`` or ``com bench`` alone: the help
         error.show()
-        sys.exit(getattr(error, "exit_code", 2))
+        sys.exit(2)
+    except UsageError as error:  # bad options, missing arguments: one line like every other error
+        where = error.ctx.command_path if error.ctx is not None else "com"
+        stderr.print(f"error: {error.format_message()} (see {where} --help)", markup=False)
+        sys.exit(2)
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def show_flags_as_flags(command: Any) -> None:
+    """Typer's help shows ``<bool>`` beside a flag, as if it took a value: blank it, in every command."""
+    help_option = command.get_help_option(typer.Context(command))
+    for param in [*command.params, *([help_option] if help_option is not None else [])]:
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+    for sub in getattr(command, "commands", {}).values():
+        show_flags_as_flags(sub)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
