@@ -1,9 +1,7 @@
 """Left/right identity: labels as evidence, continuity over time as the deciding factor."""
 
 import numpy as np
-import pytest
 
-from chain_of_modality.errors import SignalError
 from chain_of_modality.hands.identity import HandDetection, SideAssigner
 
 LEFT, RIGHT = 0, 1
@@ -57,6 +55,18 @@ def test_far_new_hand_takes_the_free_side_and_memory_expires():
     assert assigner.assign(40, [hand(100, 300, 0.05)]) == [LEFT]
 
 
-def test_more_than_two_hands_is_an_error():
-    with pytest.raises(SignalError, match="3 hands in frame 0, at most 2"):
-        SideAssigner(fps=30).assign(0, [hand(0, 0, 0.5)] * 3)
+def test_extra_detections_keep_the_two_most_consistent_with_the_tracks():
+    assigner = SideAssigner(fps=30)
+    for frame in range(10):
+        assert assigner.assign(frame, [hand(150 + frame, 300, 0.1), hand(450 - frame, 300, 0.9)]) == [
+            LEFT,
+            RIGHT,
+        ]
+    assert assigner.crowded_frames == 0
+    # A confident stranger far from both hands, listed first: dropped, the hands keep their sides.
+    stranger = hand(300, 40, 0.99)
+    assert assigner.assign(10, [stranger, hand(441, 300, 0.9), hand(160, 300, 0.1)]) == [None, RIGHT, LEFT]
+    # The right hand found twice (its copy a hand size off) beside the left: one copy is kept.
+    sides = assigner.assign(11, [hand(440, 300, 0.9), hand(161, 300, 0.1), hand(520, 300, 0.9)])
+    assert sides == [RIGHT, LEFT, None]
+    assert assigner.crowded_frames == 2

@@ -17,6 +17,8 @@ from chain_of_modality.cli.options import (
     Noise,
     VlmOption,
     WorkersOption,
+    fail,
+    note_builtin_model_options,
     reply_cache,
     stderr,
     stdout,
@@ -78,6 +80,7 @@ def bench_analysis(
         noise=noise.value,
         cache_path=reply_cache(vlm),
     )
+    note_builtin_model_options(vlm, base_url=base_url is not None)
     if spec.builtin:
         stderr.print(
             "builtin: one deterministic reasoner whatever the strategy, so the strategy axis and the "
@@ -111,6 +114,7 @@ def bench_robot(
     """Table II: robot success of the learned programs beside the hand-written oracles, per task and robot."""
     from chain_of_modality.bench import robot
 
+    note_builtin_model_options(vlm, base_url=base_url is not None)
     spec = robot.RobotBench(
         tasks=robot.default_tasks() if tasks.strip() == "all" else _names(tasks),
         robots=_names(robots),
@@ -143,6 +147,20 @@ def _run_and_print(
         lambda pool, progress: run_bench(spec, run_dir, pool, progress=progress), run_dir, executor, workers
     )
     _print_bench(table.caption(spec), table.table_sections(spec, rows), run_dir, rows, as_json)
+    _fail_on_errored_units(run_dir)
+
+
+def _fail_on_errored_units(run_dir: Path) -> None:
+    """Exit 1 when a unit kept an error (a model's refused or unusable reply, scored 0)."""
+    from chain_of_modality.bench.store import RESULTS_FILE, ResultStore
+
+    errors = [
+        result["error"]
+        for _, result in ResultStore(run_dir / RESULTS_FILE).items()
+        if isinstance(result, dict) and result.get("error")
+    ]
+    if errors:
+        fail(f"{len(errors)} units errored and score 0 (the first: {errors[0]})")
 
 
 def _run_bench(run, run_dir: Path, executor: str, workers: int):

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 
 import typer
 
-from chain_of_modality.cli.options import Noise, stderr, stdout, unit_progress
+from chain_of_modality.cli.options import Noise, fail, note_no_effect, stderr, stdout, unit_progress
 from chain_of_modality.cli.task_options import WithTaskOptions, flag
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.tasks import TASKS, get_task
@@ -87,11 +87,13 @@ def force(
     """Compute the force signal and its force events for one or more raw recordings."""
     from chain_of_modality.signals.events import detect_force_events
 
+    kinds = [_kind_of_file(path, kind) for path in files]
+    note_no_effect(
+        {"--channels": channels is not None, "--rate": rate is not None} if "emg" not in kinds else {},
+        "on sound (they describe EMG files)",
+    )
     results = []
-    for path in files:
-        file_kind = kind.value
-        if file_kind == "auto":
-            file_kind = "audio" if path.suffix.lower() in _AUDIO_SUFFIXES else "emg"
+    for path, file_kind in zip(files, kinds, strict=True):
         signal = _force_of_file(path, file_kind, fps=fps, channels=channels, rate=rate)
         events = detect_force_events(signal)
         results.append((path, signal, events))
@@ -135,7 +137,11 @@ def hands(
     ] = False,
     out: Annotated[
         Path | None,
-        typer.Option("-o", "--out", help="Write hands.json here (default: into the demo folder)."),
+        typer.Option(
+            "-o",
+            "--out",
+            help="Write hands.json here (default: into the demo folder; beside a file as NAME.hands.json).",
+        ),
     ] = None,
     mirrored: Annotated[
         bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")
@@ -152,20 +158,24 @@ def hands(
 ) -> None:
     """Track the thumb tip and middle fingertip of each hand with MediaPipe Hands."""
     from chain_of_modality.demo.tracking import track_any
+    from chain_of_modality.hands.mediapipe_tracker import is_image_path
     from chain_of_modality.hands.tracks import save_hands_json
 
-    if not (as_json or out or path.is_dir()):
-        raise ChainOfModalityError(
-            f"{path}: a video or image has no demo folder to write into; give --out or --json"
-        )
-    tracks, demo_hands = track_any(path, mirrored=mirrored, stride=stride, progress_console=stderr)
+    note_no_effect({"--stride": stride != 1 and is_image_path(path)}, "on a single image")
+    tracks, default_target = track_any(path, mirrored=mirrored, stride=stride, progress_console=stderr)
+    seen = tracks.seen.sum(axis=0)
     if as_json:
         print(json.dumps(tracks.to_json()))
-        return
-    target = out or demo_hands
-    save_hands_json(tracks, target)
-    seen = tracks.seen.sum(axis=0)
-    stdout.print(f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}")
+    else:
+        target = out or default_target
+        save_hands_json(tracks, target)
+        stdout.print(
+            f"wrote {target}: {tracks.n_frames} frames, left hand in {seen[0]}, right hand in {seen[1]}"
+        )
+    if tracks.notes:
+        stderr.print(f"note: {tracks.notes}", markup=False)
+    if not seen.any():
+        fail(f"no hand found in any of the {tracks.n_frames} frames of {path}")
 
 
 @WithTaskOptions
@@ -240,6 +250,13 @@ def _list_tasks() -> None:
             stdout.print(f"  {flag(override.name):<16}{override.help}", markup=False)
     stdout.print("every task: --n, --seed, --fps 30|60, --duration-scale, --noise low|medium|high,")
     stdout.print("            --force-modality emg|audio")
+
+
+def _kind_of_file(path: Path, kind: ForceKind) -> str:
+    """``emg`` or ``audio``: ``--kind``, or by the file's extension for ``auto``."""
+    if kind is not ForceKind.auto:
+        return kind.value
+    return "audio" if path.suffix.lower() in _AUDIO_SUFFIXES else "emg"
 
 
 def _force_of_file(path: Path, kind: str, *, fps: float, channels: int | None, rate: float | None):

@@ -1,7 +1,8 @@
 """What the command groups share: the consoles, the option types several commands take, the model backend.
 
 Every user error (a `ChainOfModalityError`) a command raises becomes one line on stderr and exit
-code 2 in :func:`chain_of_modality.cli.app.main`.
+code 2 in :func:`chain_of_modality.cli.app.main`; a job that ran but failed ends in :func:`fail`
+(exit 1); an option the chosen backend ignores is said by :func:`note_no_effect`.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import os
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
@@ -46,6 +47,27 @@ class Noise(StrEnum):
     low = "low"
     medium = "medium"
     high = "high"
+
+
+def fail(message: str) -> NoReturn:
+    """Exit 1: the command ran, but what it produced is a failure (``message`` says which)."""
+    stderr.print(f"failed: {message}", markup=False)
+    raise typer.Exit(1)
+
+
+def note_no_effect(options: dict[str, bool], why: str) -> None:
+    """One line on stderr naming the options given (the True ones) that do nothing here, and ``why``."""
+    given = [name for name, is_given in options.items() if is_given]
+    if given:
+        verb = "has" if len(given) == 1 else "have"
+        stderr.print(f"note: {', '.join(given)} {verb} no effect {why}", markup=False)
+
+
+def note_builtin_model_options(vlm: str, **given: bool) -> None:
+    """The note for model options (``--base-url``, ``--no-cache``, ...) given with ``--vlm builtin``."""
+    if vlm == BUILTIN:
+        options = {"--" + name.replace("_", "-"): is_given for name, is_given in given.items()}
+        note_no_effect(options, "with --vlm builtin (no model is called)")
 
 
 def default_cache() -> Path:

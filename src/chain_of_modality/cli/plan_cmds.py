@@ -15,6 +15,8 @@ from chain_of_modality.cli.options import (
     TimeoutOption,
     VlmOption,
     backend_for,
+    fail,
+    note_builtin_model_options,
     print_analysis,
     stderr,
     stdout,
@@ -94,6 +96,19 @@ def analyze(
         frames=frames,
         frame_selection=frame_selection,
     )
+    note_builtin_model_options(
+        vlm,
+        strategy=strategy != "com",
+        chain=chain != "multi",
+        hints=hints,
+        frames=frames != 8,
+        frame_selection=frame_selection != "even",
+        base_url=base_url is not None,
+        no_cache=no_cache,
+        record=record is not None,
+        timeout=timeout != 120.0,
+        max_retries=max_retries != 4,
+    )
     backend = backend_for(vlm, base_url, no_cache, timeout, record=record, retries=max_retries)
     with load_demo(demo) as loaded, stderr.status(f"analysing {demo} with {vlm}"):
         result = analyze(loaded, backend, config)
@@ -101,13 +116,15 @@ def analyze(
         save_plan(result.plan, out)
     if as_json:
         print(json.dumps(result.to_json()))
-        return
-    print_analysis(result.stages, result.plan.to_text())
-    total = result.usage.total
-    stderr.print(
-        f"{total.calls} model calls, {total.tokens_in} tokens in, {total.tokens_out} out, "
-        f"{total.cache_hits} cache hits; prompt {result.prompt_tokens} tokens"
-    )
+    else:
+        print_analysis(result.stages, result.plan.to_text())
+        total = result.usage.total
+        stderr.print(
+            f"{total.calls} model calls, {total.tokens_in} tokens in, {total.tokens_out} out, "
+            f"{total.cache_hits} cache hits; prompt {result.prompt_tokens} tokens"
+        )
+    if not result.plan.steps:
+        fail(f"the analysis of {demo} found no step: the plan is empty")
 
 
 def codegen(
@@ -131,16 +148,27 @@ def codegen(
 ) -> None:
     """Write a robot program for a plan: folded loops, Find and Move_to where a skill needs them."""
     from chain_of_modality._atomic import write_text_atomic
+    from chain_of_modality.codegen.errors import ProgramRejectedError
     from chain_of_modality.codegen.validate import validate_program
     from chain_of_modality.pipeline import program_for
     from chain_of_modality.plan import load_plan
     from chain_of_modality.robot.api import SKILL_NAMES
 
+    note_builtin_model_options(
+        vlm,
+        analysis=analysis is not None,
+        base_url=base_url is not None,
+        no_cache=no_cache,
+        timeout=timeout != 120.0,
+    )
     loaded = load_plan(plan)
     stages = json.loads(analysis.read_text(encoding="utf-8")) if analysis is not None else {}
     backend = backend_for(vlm, base_url, no_cache, timeout)
     program = program_for(loaded, stages, backend)
-    validate_program(program, SKILL_NAMES)
+    try:
+        validate_program(program, SKILL_NAMES)
+    except ProgramRejectedError as refused:  # the program is the job's product, not the user's input
+        fail(f"the program written for {plan} breaks a rule: {refused}")
     if out is None:
         print(program, end="")
     else:

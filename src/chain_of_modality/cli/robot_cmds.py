@@ -17,6 +17,9 @@ from chain_of_modality.cli.options import (
     VlmOption,
     backend_for,
     default_cache,
+    fail,
+    note_builtin_model_options,
+    note_no_effect,
     print_analysis,
     stderr,
     stdout,
@@ -77,6 +80,7 @@ def execute(
     from chain_of_modality.tasks import get_task
     from chain_of_modality.trials import execute as run
 
+    note_no_effect({"--base-url": base_url is not None and find_vlm is None}, "without --find-vlm")
     source = program.read_text(encoding="utf-8")
     progress, advance = _trial_progress(trials)
     with progress:
@@ -93,8 +97,15 @@ def execute(
         )
     if as_json:
         print(json.dumps(report.to_json()))
-        return
-    stdout.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})")
+    else:
+        stdout.print(f"{report.successes}/{trials} trials succeeded ({task} on {robot})")
+    _fail_unless_every_trial_succeeded(report.successes, trials)
+
+
+def _fail_unless_every_trial_succeeded(successes: int, trials: int) -> None:
+    """Exit 1 when a trial failed: a script running ``com execute`` or ``com run`` can trust exit 0."""
+    if successes < trials:
+        fail(f"{trials - successes} of {trials} trials failed")
 
 
 def run(
@@ -118,8 +129,12 @@ def run(
     as_json: JsonLastOption = False,
 ) -> None:
     """Learn a program from one demonstration and run it on the robot: analyse, write code, execute."""
+    from chain_of_modality.codegen.errors import ProgramRejectedError
     from chain_of_modality.pipeline import analyse_demo, program_for, run_demo
 
+    note_builtin_model_options(  # --base-url also serves --find-vlm's model
+        vlm, base_url=base_url is not None and find_vlm is None, no_cache=no_cache, timeout=timeout != 120.0
+    )
     backend = backend_for(vlm, base_url, no_cache, timeout)
 
     def analyse(path: Path):
@@ -128,25 +143,29 @@ def run(
 
     progress, advance = _trial_progress(trials)
     with progress:
-        result = run_demo(
-            demo,
-            task=task,
-            analyse=analyse,
-            write_program=lambda plan, stages: program_for(plan, stages, backend),
-            trials=trials,
-            seed=seed,
-            robot=robot,
-            unseen=unseen,
-            out=out,
-            progress=advance,
-            find_model=_find_model(find_vlm, base_url),
-        )
+        try:
+            result = run_demo(
+                demo,
+                task=task,
+                analyse=analyse,
+                write_program=lambda plan, stages: program_for(plan, stages, backend),
+                trials=trials,
+                seed=seed,
+                robot=robot,
+                unseen=unseen,
+                out=out,
+                progress=advance,
+                find_model=_find_model(find_vlm, base_url),
+            )
+        except ProgramRejectedError as refused:  # run's own program, not the user's input: a failed run
+            fail(f"the program written for the plan breaks a rule: {refused}")
     if as_json:
         print(json.dumps(result.to_json()))
-        return
-    print_analysis(result.stages, result.plan.to_text())
-    stdout.print("[bold]== program ==[/bold]")
-    stdout.print(result.program, markup=False)
-    stdout.print(f"{result.report.successes}/{trials} trials succeeded")
-    if out is not None:
-        stderr.print(f"wrote {out}/")
+    else:
+        print_analysis(result.stages, result.plan.to_text())
+        stdout.print("[bold]== program ==[/bold]")
+        stdout.print(result.program, markup=False)
+        stdout.print(f"{result.report.successes}/{trials} trials succeeded")
+        if out is not None:
+            stderr.print(f"wrote {out}/")
+    _fail_unless_every_trial_succeeded(result.report.successes, trials)

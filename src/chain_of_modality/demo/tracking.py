@@ -21,6 +21,20 @@ if TYPE_CHECKING:
     from rich.console import Console
 
 
+def hands_file_for(path: str | os.PathLike[str]) -> Path:
+    """Where the tracks of ``path`` belong when no ``-o`` says: never over another file's name.
+
+    A demo folder's ``hands.json`` (also for a demo's ``video.mp4``), else ``NAME.hands.json``
+    beside the video or image.
+    """
+    path = Path(path)
+    if path.is_dir():
+        return path / HANDS_FILE
+    if path.name == VIDEO_FILE:
+        return path.with_name(HANDS_FILE)
+    return path.with_name(f"{path.stem}.{HANDS_FILE}")
+
+
 def track_any(
     path: str | os.PathLike[str],
     *,
@@ -28,7 +42,7 @@ def track_any(
     stride: int = 1,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     progress_console: Console | None = None,
-) -> tuple[HandTracks, Path | None]:
+) -> tuple[HandTracks, Path]:
     """Track the fingertips of a demo folder's video, a video file or a single image.
 
     Args:
@@ -42,19 +56,17 @@ def track_any(
             console, typically stderr); None draws nothing.
 
     Returns:
-        The tracks, and where they belong: the demo's ``hands.json`` for a folder, None for
-        a loose file.
+        The tracks, and where they belong (:func:`hands_file_for`).
 
     Raises:
         DemoFormatError: a missing or undecodable video or image, or an invalid ``demo.json``.
     """
     path = Path(path)
-    target = None
+    target = hands_file_for(path)
     if path.is_dir():
         manifest = path / MANIFEST_FILE
         if manifest.exists():
             mirrored = mirrored or load_manifest(manifest).mirrored
-        target = path / HANDS_FILE
         path = path / VIDEO_FILE
     if progress_console is None or is_image_path(path) or not path.is_file():
         return track_path(path, mirrored=mirrored, stride=stride, max_gap_s=max_gap_s), target

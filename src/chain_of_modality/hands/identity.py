@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chain_of_modality.errors import SignalError
 from chain_of_modality.hands.tracks import HANDS
 
 # MediaPipe's handedness scores are overconfident: a flipped label often comes with a score of
@@ -62,6 +61,10 @@ class SideAssigner:
     (until it nearly overlaps the other hand, where only the labels can tell), two hands of
     one label are split by which label fits each better, and after a hand has been gone for
     a while the labels decide again. Two detections never get the same side.
+
+    A frame with three or more detections (a real tracker's extra: a hand found twice, a face
+    or a shadow taken for one) keeps the two whose sides cost least, the two most consistent
+    with the tracks so far; :attr:`crowded_frames` counts such frames.
     """
 
     def __init__(self, fps: float, *, memory_s: float = _DEFAULT_MEMORY_S) -> None:
@@ -74,30 +77,40 @@ class SideAssigner:
         self._fps = fps
         self._memory_s = memory_s
         self._last: list[_Sighting | None] = [None] * len(HANDS)
+        self.crowded_frames = 0
+        """Frames that had more detections than hands (the extra ones were dropped)."""
 
-    def assign(self, frame: int, detections: Sequence[HandDetection]) -> list[int]:
+    def assign(self, frame: int, detections: Sequence[HandDetection]) -> list[int | None]:
         """Sides of this frame's detections, and remember them for the next frames.
 
         Args:
             frame: frame index (increasing from call to call; frames may be skipped).
-            detections: at most two hands found in this frame.
+            detections: the hands found in this frame.
 
         Returns:
-            For each detection, the index of its side in ``HANDS`` (0 left, 1 right), all distinct.
-
-        Raises:
-            SignalError: more than two detections.
+            For each detection, the index of its side in ``HANDS`` (0 left, 1 right), all distinct;
+            None for a detection dropped from a frame with more than two.
         """
-        if len(detections) > len(HANDS):
-            raise SignalError(f"hand identity: {len(detections)} hands in frame {frame}, at most 2 allowed")
         cost = np.array([[self._cost(frame, d, side) for side in range(len(HANDS))] for d in detections])
-        sides = min(
-            itertools.permutations(range(len(HANDS)), len(detections)),
-            key=lambda perm: sum(cost[d, side] for d, side in enumerate(perm)),
+        kept = min(len(detections), len(HANDS))
+        # Every way to give ``kept`` detections distinct sides: ordered picks onto sides in order.
+        pairs = min(
+            (
+                tuple(zip(picks, sides, strict=True))
+                for picks in itertools.permutations(range(len(detections)), kept)
+                for sides in itertools.combinations(range(len(HANDS)), kept)
+            ),
+            key=lambda pairing: sum(cost[d, side] for d, side in pairing),
         )
-        for detection, side in zip(detections, sides, strict=True):
-            self._last[side] = _Sighting(frame, np.asarray(detection.palm, dtype=float), detection.size)
-        return list(sides)
+        if len(detections) > kept:
+            self.crowded_frames += 1
+        result: list[int | None] = [None] * len(detections)
+        for d, side in pairs:
+            result[d] = side
+            self._last[side] = _Sighting(
+                frame, np.asarray(detections[d].palm, dtype=float), detections[d].size
+            )
+        return result
 
     def _cost(self, frame: int, detection: HandDetection, side: int) -> float:
         probability_right = 0.5 + _LABEL_TRUST * (min(max(detection.right_probability, 0.0), 1.0) - 0.5)

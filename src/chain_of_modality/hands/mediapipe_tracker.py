@@ -118,7 +118,7 @@ def track_video(
         if skipped is not None:  # always track the last frame, so no tail is left to guess
             k, frame = skipped
             rows[k] = _FrameHands.from_detections(model.detect(frame), k, assigner, mirrored)
-    tracks = _assemble(rows, fps, shape, _source(stride))
+    tracks = _assemble(rows, fps, shape, _source(stride), crowded_note(assigner.crowded_frames))
     gap_limit_s = max(max_gap_s, (stride - 1) / fps)
     return fill_gaps(tracks, gap_limit_s) if gap_limit_s > 0 else tracks
 
@@ -226,6 +226,8 @@ class _FrameHands:
         ]
         sides = assigner.assign(frame, detections)
         for (landmarks, score, _), detection, side in zip(hands, detections, sides, strict=True):
+            if side is None:  # an extra detection in a crowded frame
+                continue
             row.points[side] = landmarks[[_THUMB_TIP, _MIDDLE_TIP]]
             row.confidence[side] = score
             row.hand_size[side] = detection.size
@@ -322,7 +324,19 @@ def _check_frame(frame: Any, index: int, shape: tuple[int, ...] | None) -> tuple
     return frame.shape
 
 
-def _assemble(rows: list[_FrameHands], fps: float, shape: tuple[int, ...], source: str) -> HandTracks:
+def crowded_note(frames: int) -> str:
+    """The tracks' note on frames with extra detections ("" when there were none)."""
+    if not frames:
+        return ""
+    return (
+        f"{frames} frame{'s' if frames > 1 else ''} had more than two hands; "
+        "kept the two most consistent with the tracks so far"
+    )
+
+
+def _assemble(
+    rows: list[_FrameHands], fps: float, shape: tuple[int, ...], source: str, notes: str = ""
+) -> HandTracks:
     n = len(rows)
     return HandTracks(
         fps=fps,
@@ -334,6 +348,7 @@ def _assemble(rows: list[_FrameHands], fps: float, shape: tuple[int, ...], sourc
         confidence=np.stack([row.confidence for row in rows]),
         interpolated=np.zeros((n, len(HANDS)), dtype=bool),
         hand_size=np.stack([row.hand_size for row in rows]),
+        notes=notes,
     )
 
 

@@ -53,6 +53,7 @@ class HandTracks:
         hand_size: optional (n_frames, 2) float64 [px], the wrist to middle-finger-knuckle
             distance of each hand, used to normalise apertures; NaN where unknown, None
             when the source gives no hand size at all.
+        notes: what the tracker noted (frames with extra detections it dropped); "" for none.
     """
 
     fps: float
@@ -64,6 +65,7 @@ class HandTracks:
     confidence: np.ndarray
     interpolated: np.ndarray
     hand_size: np.ndarray | None = None
+    notes: str = ""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.fps) and self.fps > 0):
@@ -142,6 +144,7 @@ class HandTracks:
             "width": int(self.width),
             "height": int(self.height),
             "source": self.source,
+            **({"notes": self.notes} if self.notes else {}),
             "frames": frames,
         }
 
@@ -226,6 +229,7 @@ class HandTracks:
             confidence=blend(self.confidence),
             interpolated=interpolated & inside[:, None],
             hand_size=None if self.hand_size is None else blend(self.hand_size),
+            notes=self.notes,
         )
 
 
@@ -289,6 +293,7 @@ def fill_gaps(tracks: HandTracks, max_gap_s: float = DEFAULT_MAX_GAP_S) -> HandT
         confidence=confidence,
         interpolated=interpolated,
         hand_size=hand_size,
+        notes=tracks.notes,
     )
 
 
@@ -368,6 +373,7 @@ class _HandsDocument(BaseModel):
     width: int = Field(gt=0)
     height: int = Field(gt=0)
     source: str
+    notes: str = ""
     frames: list[_Frame]
 
     @model_validator(mode="after")
@@ -404,4 +410,5 @@ def _build(document: _HandsDocument) -> HandTracks:
         confidence=confidence,
         interpolated=interpolated,
         hand_size=hand_size if np.isfinite(hand_size).any() else None,
+        notes=document.notes,
     )
