@@ -399,6 +399,12 @@ def _load(path: Path, problems: _Problems, *, check_duration: bool) -> Multimoda
     for name, entry, key in ((EMG_FILE, manifest.emg, "emg"), (AUDIO_FILE, manifest.audio, "audio")):
         if entry is None and (path / name).exists():
             warnings.warn(f"{file_label(path / name)}: ignored, demo.json has no {key} entry", stacklevel=3)
+    if not (path / HANDS_FILE).exists():  # never tracked behind the user's back: it takes a while
+        warnings.warn(
+            f"{file_label(path / HANDS_FILE)}: missing, so no hand modality; "
+            f"`com hands {path}` tracks the fingertips",
+            stacklevel=3,
+        )
     return MultimodalDemo(
         path=path, manifest=manifest, video=video, emg=emg, audio=audio, hands=hands, masks=masks
     )
