@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -197,15 +198,20 @@ def test_hands_of_a_photo_finds_both_hands(tmp_path):
     assert json.loads(out.read_text())["frames"] == document["frames"]
 
 
-def test_hands_of_a_loose_video_needs_somewhere_to_write(make_demo):
-    spec = make_demo(emg=False)
-    assert_user_error(com("hands", spec.path / "video.mp4"), "--out")
+def test_hands_of_a_loose_video_writes_beside_it(make_demo, tmp_path):
+    spec = make_demo(n_frames=15, size=(96, 64))
+    clip = tmp_path / "clip.mp4"
+    shutil.copy(spec.path / "video.mp4", clip)
+    result = com("hands", clip)
+    assert result.returncode in (0, 1), result.stderr  # 1: the test video shows no hand
+    assert f"wrote {tmp_path / 'clip.hands.json'}" in result.stdout
+    assert len(json.loads((tmp_path / "clip.hands.json").read_text())["frames"]) == 15
 
 
 def test_hands_writes_into_a_demo_folder(make_demo):
     spec = make_demo(n_frames=15, size=(96, 64))
     result = com("hands", spec.path)
-    assert result.returncode == 0, result.stderr
+    assert result.returncode in (0, 1), result.stderr  # 1: the test video shows no hand
     document = json.loads((spec.path / "hands.json").read_text())
     assert len(document["frames"]) == 15
     assert document["fps"] == 30.0
@@ -277,7 +283,7 @@ def test_analyze_with_an_openai_compatible_server_and_its_cache(tmp_path, monkey
         assert again["cache_hits"] == 4 and len(server.requests) == 4  # nothing paid twice
         server.script(Refuse())
         refused = com(*args, "--base-url", server.base_url, "--no-cache")
-    assert_user_error(refused, "refus")
+    assert refused.returncode == 1 and refused.stderr.startswith("failed:") and "refus" in refused.stderr
 
 
 def test_analyze_names_the_fix_for_a_missing_api_key(monkeypatch):

@@ -76,7 +76,8 @@ def test_a_program_whose_skill_fails_is_a_failed_trial_not_a_crash(tmp_path):
     program = tmp_path / "program.py"
     program.write_text("from skills import Grasp\nGrasp('left', 'unicorn', force=50)\n")
     result = com("execute", program, "--task", ROBOT_TASKS[0], "--json")
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == 1, result.stderr  # a failed trial: the command failed, without a traceback
+    assert "Traceback" not in result.stderr
     trial = json.loads(result.stdout.strip().splitlines()[-1])["per_trial"][0]
     assert trial["success"] is False
     assert trial["stopped"] == "skill-error"
@@ -86,11 +87,11 @@ def test_a_program_whose_skill_fails_is_a_failed_trial_not_a_crash(tmp_path):
 def test_run_writes_the_result_folder(tmp_path):
     out = tmp_path / "run"
     result = com("run", BOTTLE_DEMO, "--task", "open_bottle", "--out", out, "--json")
-    assert result.returncode == 0, result.stderr
     document = json.loads(result.stdout.strip().splitlines()[-1])
     assert (document["task"], document["demo"], document["trials"]) == ("open_bottle", str(BOTTLE_DEMO), 1)
     (trial,) = document["per_trial"]
     assert document["successes"] == int(trial["success"])
+    assert result.returncode == (0 if trial["success"] else 1), result.stderr
     validate_program(document["program"], SKILL_NAMES)
     plan = load_plan(out / "plan.json")
     assert plan.to_json()["steps"] == document["plan"]

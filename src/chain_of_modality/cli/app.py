@@ -17,7 +17,13 @@ from typer._click.exceptions import NoArgsIsHelpError, UsageError  # typer vendo
 from chain_of_modality import __version__
 from chain_of_modality.cli import bench_cmds, demo_cmds, plan_cmds, report_cmds, robot_cmds
 from chain_of_modality.cli.options import stderr, stdout
+from chain_of_modality.codegen.model import CodegenError
 from chain_of_modality.errors import ChainOfModalityError
+from chain_of_modality.vlm.errors import ModelReplyError, ModelReplyUnusable
+
+# Errors of a job that ran and failed (a model's refused, cut-off or unusable reply; no valid program
+# after the re-asks): exit 1, like a failed trial. Every other user error is bad input (exit 2).
+_JOB_FAILURES = (ModelReplyError, ModelReplyUnusable, CodegenError)
 
 app = typer.Typer(
     name="com",
@@ -60,13 +66,16 @@ def _root(
 
 
 def main() -> None:
-    """Entry point of the ``com`` script: user errors become one line and exit code 2."""
+    """Entry point of the ``com`` script: errors become one line, exit code 1 or 2 (see the module doc)."""
     warnings.simplefilter("default")
     warnings.showwarning = _show_warning
     command = typer.main.get_command(app)
     show_flags_as_flags(command)
     try:
         code = command.main(prog_name="com", standalone_mode=False)  # a typer.Exit(code) comes back as code
+    except _JOB_FAILURES as error:
+        stderr.print(f"failed: {error}", markup=False)
+        sys.exit(1)
     except ChainOfModalityError as error:
         stderr.print(f"error: {error}", markup=False)
         sys.exit(2)
