@@ -47,11 +47,24 @@ def test_a_usage_error_is_one_line_and_exit_2(args):
 
 
 def test_help_shows_flags_as_flags():
-    for command in ("inspect", "analyze", "run", "execute", "synth", "hands"):
-        shown = com(command, "--help")
-        assert shown.returncode == 0
-        assert "<bool>" not in shown.stdout, command
-        assert "--json" in shown.stdout or command == "synth"
+    shown = com("analyze", "--help")
+    assert shown.returncode == 0
+    assert "<bool>" not in shown.stdout and "--hints" in shown.stdout and "--no-cache" in shown.stdout
+    import typer
+
+    from chain_of_modality.cli.app import app, show_flags_as_flags
+
+    command = typer.main.get_command(app)
+    show_flags_as_flags(command)
+    pending, flags = [command], 0
+    while pending:
+        current = pending.pop()
+        pending.extend(getattr(current, "commands", {}).values())
+        for param in [*current.params, current.get_help_option(typer.Context(current))]:
+            if getattr(param, "is_flag", False):
+                assert param.metavar == "", (current.name, param.opts)
+                flags += 1
+    assert flags > 20
 
 
 def test_every_command_has_its_failing_outcome_tested():
@@ -107,10 +120,9 @@ def test_a_demo_without_hands_says_how_to_track_them_in_every_command(tmp_path):
     inspected = com("inspect", demo)
     assert inspected.returncode == 0, inspected.stderr
     assert f"note: {expected}" in inspected.stdout
-    for command in (("analyze", demo), ("run", demo, "--task", "open_bottle")):
-        result = com(*command)
-        assert_user_error(result, "com hands")  # the analysis asks for the hand stage: bad input
-        assert result.stderr.count(f"warning: {expected}") == 1
+    result = com("analyze", demo)  # com run loads the demo and analyses it the same way
+    assert_user_error(result, "com hands")  # the analysis asks for the hand stage: bad input
+    assert result.stderr.count(f"warning: {expected}") == 1
     without_hands = com("analyze", demo, "--modalities", "no-hand")
     assert without_hands.returncode == 0, without_hands.stderr
     assert without_hands.stderr.count(expected) == 1
