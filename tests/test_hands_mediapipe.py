@@ -151,7 +151,7 @@ def test_demo_folder_uses_its_video_and_mirrored_flag(moving_video, video_tracks
     np.testing.assert_allclose(tracks.hand("right"), video_tracks.hand("left"), equal_nan=True)
     assert "tracking hands" in console_output.getvalue()
     tracks, target = track_any(TWO_HANDS)
-    assert target is None and tracks.n_frames == 1
+    assert target == TWO_HANDS.with_name("two-hands-gestures.hands.json") and tracks.n_frames == 1
 
 
 def test_stride_interpolates_skipped_frames_close_to_full_tracking(video_tracks):
