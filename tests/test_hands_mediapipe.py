@@ -197,3 +197,42 @@ def test_bad_inputs_give_one_line_errors(tmp_path):
         track_path(tmp_path)
     with pytest.raises(DemoFormatError, match="nothing.mp4: no such file"):
         track_path(tmp_path / "nothing.mp4")
+
+
+def test_a_frame_with_three_hands_keeps_two_and_says_so_in_the_notes(monkeypatch):
+    """MediaPipe's video mode can report more hands than it was asked for: tracking goes on."""
+    from chain_of_modality.hands import mediapipe_tracker
+    from chain_of_modality.hands.tracks import HandTracks
+
+    def landmarks(x: float) -> np.ndarray:
+        points = np.zeros((21, 2))
+        points[:, 0], points[:, 1] = x, 100.0
+        points[9] += (0.0, -40.0)  # the middle knuckle 40 px above the wrist: the hand's size
+        points[[4, 12]] += ((-10.0, -50.0), (0.0, -80.0))
+        return points
+
+    class FakeHands:  # stands in for MediaPipe's graph: a left and a right hand, and a stranger in frame 2
+        def __init__(self, *, static_image_mode: bool) -> None:
+            self.frame = -1
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc_info) -> None:
+            pass
+
+        def detect(self, rgb):
+            self.frame += 1
+            hands = [(landmarks(100 + self.frame), 0.9, "Right"), (landmarks(300 - self.frame), 0.9, "Left")]
+            return hands + [(landmarks(200), 0.99, "Left")] if self.frame == 2 else hands
+
+    monkeypatch.setattr(mediapipe_tracker, "_Hands", FakeHands)
+    frames = [np.zeros((160, 400, 3), dtype=np.uint8)] * 5
+    tracks = track_video(frames, fps=30.0)
+    assert tracks.seen.all()
+    np.testing.assert_allclose(tracks.hand("left")[:, 1, 0], 100 + np.arange(5))  # the stranger is dropped
+    np.testing.assert_allclose(tracks.hand("right")[:, 1, 0], 300 - np.arange(5))
+    assert (
+        tracks.notes == "1 frame had more than two hands; kept the two most consistent with the tracks so far"
+    )
+    assert HandTracks.from_json(json.loads(json.dumps(tracks.to_json()))).notes == tracks.notes
