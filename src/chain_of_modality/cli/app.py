@@ -91,6 +91,9 @@ def main() -> None:
         where = error.ctx.command_path if error.ctx is not None else "com"
         stderr.print(f"error: {error.format_message()} (see {where} --help)", markup=False)
         sys.exit(2)
+    except typer.TyperException as error:  # any other error of Typer's own (a file it cannot open)
+        stderr.print(f"error: {error}", markup=False)
+        sys.exit(2)
     sys.exit(code if isinstance(code, int) else 0)
 
 
