@@ -45,8 +45,10 @@ TURN_WORDS = {90.0: "quarter turn", 180.0: "half turn", 360.0: "a full turn", 72
 
 # --- random valid plans ------------------------------------------------------------------------------
 
+# 0 < force <= 1 everywhere in a plan reads as a 0-1 scale (and beside larger forces is refused).
 forces = st.one_of(
-    st.integers(0, 1000).map(lambda tenths: tenths / 10), st.sampled_from(list(TIER_FORCE.values()))
+    st.integers(0, 1000).map(lambda tenths: tenths / 10).filter(lambda force: not 0 < force <= 1),
+    st.sampled_from(list(TIER_FORCE.values())),
 )
 angles = st.one_of(st.integers(0, 1080).map(float), st.sampled_from(list(TURN_WORDS)))
 VALUES = {
@@ -71,8 +73,27 @@ def steps(draw, spans: bool = False) -> Step:
     return Step(**fields)
 
 
+def approaches(items: list[Step]) -> bool:
+    """Whether a forceless Move_to only approaches what its arm's next step acts on (read as left out)."""
+    for index, step in enumerate(items):
+        after = next((later for later in items[index + 1 :] if later.arm == step.arm), None)
+        forceless = step.skill == "Move_to" and step.force is None
+        if (
+            forceless
+            and after is not None
+            and after.skill != "Move_to"
+            and step.target in (after.object, after.target)
+        ):
+            return True
+    return False
+
+
 def plans(spans: bool = False) -> st.SearchStrategy[TaskPlan]:
-    return st.lists(steps(spans), min_size=1, max_size=8).map(lambda items: TaskPlan(steps=tuple(items)))
+    return (
+        st.lists(steps(spans), min_size=1, max_size=8)
+        .filter(lambda items: not approaches(items))
+        .map(lambda items: TaskPlan(steps=tuple(items)))
+    )
 
 
 # --- renderings a model might write ------------------------------------------------------------------

@@ -62,6 +62,14 @@ class AliasTable:
         key = normalise_name(name)
         return self._canonical.get(key, key)
 
+    def knows(self, name: str) -> bool:
+        """Whether ``name`` is one of the task's names or aliases (normalised)."""
+        return normalise_name(name) in self._canonical
+
+    def names(self) -> tuple[str, ...]:
+        """Every normalised name and alias in the table."""
+        return tuple(self._canonical)
+
     def __len__(self) -> int:
         return len(self._canonical)
 

@@ -24,8 +24,12 @@ Forms of a step:
   after the call (``Grasp(...) - hold the bottle``), and a time span before or after the call,
   ``[1.2-3.4 s]`` or ``(t=1.2-3.4s)``, or as ``span='1.2-3.4 s'`` / ``start=1.2, end=3.4``, which
   fills ``start``/``end``. ``for _ in range(N):`` loops are unrolled. A repeat only in words
-  (``Twist(...) x3``, ``# three times``, ``Repeat steps 2-5 twice``) is an error, since the plan
-  would lose the count.
+  (``Twist(...) x3``, ``# three times``, ``Repeat steps 2-5 twice``, ``repeat 1 more time``, a
+  heading or item over steps such as ``### Twist cycle (x2)`` or ``- **Twice:**``) is an error,
+  since the plan would lose the count.
+- Without parentheses: a markdown table with a skill column (``| Skill | Arm | Object | Force |``,
+  other columns named by parameter; ``#`` and ``Notes`` columns ignored), and ``Skill: key=value``
+  lines (``Grasp: arm=left, object=bottle, force=85``).
 
 Values:
 
@@ -36,10 +40,18 @@ Values:
   is an error).
 - Twist ``direction``: cw/clockwise, ccw/counterclockwise/counter-clockwise/anticlockwise/
   anti-clockwise; motion directions: left, right, forward(s), back(ward)(s), up(ward), down(ward).
-- ``angle``: ``180``, ``180 deg``, ``180°``, ``3.14 rad``, ``half turn``, ``2 turns``.
+- ``angle``: ``180``, ``180 deg``, ``180°``, ``3.14 rad``, ``half turn``, ``2 turns``. A signed
+  angle (``-160``) is an error: its sign would have to be guessed into a direction.
+- An approximate force or angle (``~160``, ``≈50``, ``about 180``) is read as the value written.
 - ``arm``: left/right, also ``right hand``, ``R``.
 - Object names in their normal form (:func:`~chain_of_modality.plan.aliases.normalise_name`):
   ``the Bottle Cap`` -> ``bottle_cap``.
+
+Over the whole plan (:mod:`.whole`): forces all within 0-1 are read on a 0-1 scale (times 100),
+and a plan mixing both scales is an error; a ``Move_to`` without force whose target the same
+arm's next step grasps, presses or pushes is left out (the approach that step makes); with the
+task's aliases, names are read as the task's (``bottle cap`` -> ``cap``; ``bottle body`` -> ``bottle``
+as a guess). Repairs that could be wrong end in ``(a guess)``; :attr:`ParseResult.guesses` lists them.
 
 Which part of a reply is the plan: models write an analysis, then the plan, sometimes a program
 after it. A line announcing the final answer (a heading, a bold or ``...:`` label with the word

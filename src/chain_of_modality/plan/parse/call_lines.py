@@ -47,6 +47,7 @@ def _check_nothing_dropped(lines: list[Line], calls: list[Line]) -> None:
     indent = min(line.indent for line in calls)
     numbers = [line.marker_number for line in calls if line.marker == "number" and line.marker_number]
     for line in lines:
+        check_repeat_in_words(line, first, last)
         between = first < line.number < last
         if line.kind == ITEM and line.indent <= indent:
             continues = bool(numbers) and line.marker == "number" and line.marker_number == max(numbers) + 1
@@ -58,7 +59,6 @@ def _check_nothing_dropped(lines: list[Line], calls: list[Line]) -> None:
             raise PlanParseError(
                 f"{line.where()}: a skill call inside a sentence; put each step on its own line"
             )
-        check_repeat_in_words(line, first)
 
 
 def _mentions_call(text: str) -> bool:

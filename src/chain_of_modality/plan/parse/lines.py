@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from chain_of_modality.plan.parse.calls import Call, scan_calls
 from chain_of_modality.plan.parse.markers import strip_prefixes
+from chain_of_modality.plan.parse.rows import key_value_call, table_calls
 from chain_of_modality.plan.parse.text import clip, split_comment, straighten
 
 BLANK, FENCE, MARK, CALL, CODE_LINE, ITEM, COMMENT, PROSE, JSON = (
@@ -67,9 +68,11 @@ def read_lines(reply: str) -> list[Line]:
     """Every line of the reply, classified (call, mark, code, list item, prose, ...)."""
     lines: list[Line] = []
     in_fence = False
-    for number, raw in enumerate(reply.splitlines(), 1):
+    texts = reply.splitlines()
+    rows = table_calls(texts)
+    for number, raw in enumerate(texts, 1):
         raw = raw.expandtabs(4)
-        stripped = raw.strip()
+        stripped = rows.get(number - 1, raw.strip())
         line = Line(number, raw, in_fence=in_fence, indent=len(raw) - len(raw.lstrip()))
         if stripped.startswith(("```", "~~~")):
             line.kind, in_fence = FENCE, not in_fence
@@ -100,7 +103,7 @@ def _classify(line: Line, stripped: str) -> None:
         return
     code, comment = split_comment(line.text.replace("**", ""))
     body, line.label, line.marker, line.marker_number, line.span = strip_prefixes(code)
-    calls = scan_calls(body)
+    calls = scan_calls(key_value_call(body) or body)
     if calls is not None:
         line.kind, line.calls = CALL, calls
         line.remark = " ".join([*(call.remark for call in calls), comment]).strip()

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from chain_of_modality.errors import PlanParseError
+from chain_of_modality.plan.aliases import AliasTable, alias_table
 from chain_of_modality.plan.parse.blocks import choose_block
 from chain_of_modality.plan.parse.json_plan import find_json
 from chain_of_modality.plan.parse.lines import ITEM, Line, read_lines
 from chain_of_modality.plan.parse.refusal import looks_like_refusal
+from chain_of_modality.plan.parse.repeats import check_repeat_headings
 from chain_of_modality.plan.parse.text import MAX_SHOWN
+from chain_of_modality.plan.parse.whole import GUESS, drop_approaches, rescale_forces, task_names
 from chain_of_modality.plan.schema import TaskPlan
 
 
@@ -28,9 +32,19 @@ class ParseResult:
     repairs: tuple[str, ...]
     lines: tuple[int, ...]
 
+    @property
+    def guesses(self) -> tuple[str, ...]:
+        """The repairs that could be wrong (a 0-1 force scale, an approach left out, a name guessed)."""
+        return tuple(repair for repair in self.repairs if repair.endswith(GUESS))
 
-def parse_plan(reply: str) -> ParseResult:
+
+def parse_plan(reply: str, aliases: Mapping[str, Sequence[str]] | AliasTable | None = None) -> ParseResult:
     """Read the plan in a model reply (the forms and rules are in the docstring of this package).
+
+    Args:
+        reply: the model's reply.
+        aliases: the task's object names and their aliases, when the task is known (never during
+            analysis, which must work it out): names are then read as the task's.
 
     Raises:
         PlanParseError: no step at all (``no plan steps found: ...``), or a step that cannot be
@@ -39,12 +53,17 @@ def parse_plan(reply: str) -> ParseResult:
     if not reply.strip():
         raise PlanParseError("no plan steps found: the reply is empty")
     lines = read_lines(reply)
+    check_repeat_headings(lines)
     block, notes = choose_block(lines, find_json(reply, lines))
     if block is None:
         raise PlanParseError(_no_steps_message(reply, lines))
     steps, step_lines, repairs = block.read()
     if not steps:
         raise PlanParseError(f"no plan steps found: {block.where()} holds no step")
+    steps = rescale_forces(steps, step_lines, repairs)
+    steps, step_lines = drop_approaches(steps, step_lines, repairs)
+    if aliases is not None:
+        steps = task_names(steps, step_lines, alias_table(aliases), repairs)
     return ParseResult(
         TaskPlan(steps=tuple(steps)), tuple(dict.fromkeys([*notes, *repairs])), tuple(step_lines)
     )

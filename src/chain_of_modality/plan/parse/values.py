@@ -53,6 +53,7 @@ _TURNS = re.compile(
 )
 _PERCENT = re.compile(rf"(-?{NUMBER})\s*(%|percent|/\s*100)?")
 _FIND = re.compile(r"Find\s*\(\s*(.+?)\s*\)$", re.I)
+_APPROXIMATE = re.compile(r"(?:~|≈|about|approx(?:\.|imately)?|around|roughly|ca\.)\s*(?=[-\d.])", re.I)
 _REMARK = re.compile(r"(.*?)\s*\(([^()]*)\)")  # "85 (firm)": a value and a remark
 
 
@@ -83,10 +84,14 @@ def convert(param: Param, value: Any) -> tuple[Any, str | None]:
         return None, None
     expected = f"{param.name} must be {KIND_HINTS[param.kind]}, not {value!r}"
     if isinstance(value, int | float) and not isinstance(value, bool) and param.kind in ("force", "angle"):
-        return float(value), None
+        return _unsigned(param, float(value)), None
     if not isinstance(value, str):
         raise BadValue(expected)
     text = value.strip()
+    approximate = _APPROXIMATE.match(text) if param.kind in ("force", "angle") else None
+    if approximate:
+        converted, _ = convert(param, text[approximate.end() :])
+        return converted, f"{text!r} read as {_show(converted)}, the approximate value as written (a guess)"
     find = _FIND.fullmatch(text)
     found = unquote(find.group(1)) if find else text
     remark = None if find else _REMARK.fullmatch(found)
@@ -95,6 +100,8 @@ def convert(param: Param, value: Any) -> tuple[Any, str | None]:
     converted = _READERS[param.kind](found)
     if converted is None:
         raise BadValue(expected)
+    if param.kind in ("force", "angle"):
+        converted = _unsigned(param, converted)
     if find:
         return converted, f"{_show(converted)} taken out of {text!r}"
     if remark and remark.group(1):
@@ -106,6 +113,18 @@ def convert(param: Param, value: Any) -> tuple[Any, str | None]:
     if not plain and converted != text:
         return converted, f"{text!r} read as {_show(converted)}"
     return converted, None
+
+
+def _unsigned(param: Param, value: float) -> float:
+    """``value`` if it is not negative; a sign would have to stand for a direction, which is not guessed."""
+    if value >= 0:
+        return value
+    if param.kind == "angle":
+        raise BadValue(
+            f"a signed angle ({value:g}) is not read: give 'direction' (clockwise or counterclockwise) "
+            f"and a positive angle, e.g. direction='counterclockwise', angle={-value:g}"
+        )
+    raise BadValue(f"force must be 0-100, not {value:g}")
 
 
 def _read_arm(text: str) -> str | None:
@@ -139,7 +158,9 @@ def _force_word_tier(text: str) -> str | None:
 
 def _read_angle(text: str) -> float | None:
     """Degrees from ``180``, ``180 deg``, ``180°``, ``3.14 rad``, ``half turn`` or ``2 turns``."""
-    lowered = re.sub(r"[\s\-]+", " ", text.lower()).strip()
+    lowered = text.lower().strip()
+    sign = "-" if lowered.startswith("-") else ""
+    lowered = sign + re.sub(r"[\s\-]+", " ", lowered.removeprefix(sign)).strip()
     angle = _ANGLE.fullmatch(lowered)
     if angle:
         value, unit = float(angle.group(1)), angle.group(2) or ""
