@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ast
 import inspect
+import json
+from pathlib import Path
 
 import pytest
 
@@ -12,11 +14,14 @@ from chain_of_modality.codegen.model import (
     CODEGEN_STAGE,
     CodegenError,
     ProgramNotFoundError,
+    checked_program,
     extract_code,
     generate_program,
 )
 from chain_of_modality.plan import TaskPlan
 from chain_of_modality.robot.api import SKILL_NAMES, SkillAPI
+from chain_of_modality.tasks import get_task
+from chain_of_modality.trials import robot_task, run_trial
 from chain_of_modality.vlm import CallLog, ModelRefusal, make_backend
 from fakes.fixtures import loopback_without_proxy  # noqa: F401 - an autouse fixture
 from fakes.providers import FAKES, backend_for
@@ -175,9 +180,19 @@ def test_a_refusal_passes_through_unchanged(openai):
     assert len(openai.requests) == 1
 
 
-def test_extraction_takes_the_first_python_or_bare_block():
+def test_extraction_takes_the_block_that_is_the_program():
     reply = f"```text\nnot code\n```\n```\n{PROGRAM}```\n```python\nsecond()\n```"
     assert extract_code(reply) == PROGRAM
+    recap = (
+        "```python\ndef Grasp(arm, object=None, force=50): ...\ndef Twist(arm, direction, angle): ...\n```"
+    )
+    sketch = "```python\nGrasp('right', 'cap', force=80)\n```"
+    assert extract_code(f"The API:\n{recap}\nSketch:\n{sketch}\nProgram:\n```python\n{PROGRAM}```") == PROGRAM
+    assert (
+        extract_code(f"{recap}\n{sketch}\n```python\nprint('done')\n```")
+        == "Grasp('right', 'cap', force=80)\n"
+    )
+    assert extract_code("```python\nx = 1\n```\n```python\ny = 2\n```") == "x = 1\n"
     assert extract_code(f"```Python\n\n{PROGRAM}\n```") == PROGRAM
     with pytest.raises(ProgramNotFoundError, match="block is empty"):
         extract_code("```python\n\n```")
@@ -207,3 +222,35 @@ def test_the_api_stubs_have_every_skill_with_its_real_signature():
         if isinstance(name, ast.Name)
     }
     assert named - {"str", "float", "None"} == defined  # every type a signature names is defined first
+
+
+# --- the codegen corpus: replies as models write them, each program run in the simulator ----------------
+
+CODEGEN = Path(__file__).parent / "data" / "codegen"
+CODEGEN_TRUTH = json.loads((CODEGEN / "truth.json").read_text())["cases"]
+
+
+def _codegen_case(name: str):
+    rule = CODEGEN_TRUTH[name].get("refused_now")
+    reason = f"the validator's rule {rule!r} still refuses this form"
+    return pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason) if rule else ())
+
+
+def test_every_codegen_reply_has_its_truth():
+    assert {path.stem for path in CODEGEN.glob("*.md")} == set(CODEGEN_TRUTH)
+
+
+@pytest.mark.parametrize("name", [_codegen_case(name) for name in sorted(CODEGEN_TRUTH)])
+def test_codegen_reply_is_accepted(name):
+    source = checked_program((CODEGEN / f"{name}.md").read_text())
+    assert "skills" in source and "def Grasp" not in source  # the program, not an API recap
+
+
+def test_the_accepted_codegen_replies_open_the_bottle_in_the_simulator():
+    task = get_task("open_bottle")
+    variation = robot_task(task).reference()
+    for name, case in sorted(CODEGEN_TRUTH.items()):
+        if "refused_now" in case:
+            continue
+        result = run_trial(checked_program((CODEGEN / f"{name}.md").read_text()), task, variation)
+        assert (name, result.success, result.calls) == (name, True, case["calls"]), result.detail

@@ -173,8 +173,8 @@ def codegen_messages(plan: TaskPlan, analysis: Mapping[str, str] | None = None) 
 def checked_program(reply: str) -> str:
     """The program in a model's reply, once the validator accepts it.
 
-    The code is the first ```python (or bare ```) fenced block; without one, the whole reply if
-    it parses as Python.
+    The code is the fenced block that is the program (:func:`extract_code`); without a fenced
+    block, the whole reply if it parses as Python.
 
     Raises:
         ProgramNotFoundError: the reply holds no program.
@@ -188,18 +188,27 @@ def checked_program(reply: str) -> str:
 def extract_code(reply: str) -> str:
     """The code of a model's reply (not yet validated), ending with one newline.
 
+    Models often open with a recap of the API or a sketch, so the block taken is the one that is a
+    program: of the ```python (or bare ```) blocks, the last that imports ``skills`` and calls a
+    skill; else the last that calls a skill; else the first block (for the validator to say what
+    is wrong with it). Without a fenced block, the whole reply if it parses as Python.
+
     Raises:
         ProgramNotFoundError: no ```python or bare fenced block, and the reply is not Python; or
-            the block is empty.
+            every such block is empty.
     """
-    for fence in _FENCE.finditer(reply):
-        if fence["language"].lower() in _CODE_LANGUAGES:
-            code = fence["code"].strip("\n")
-            if not code.strip():
-                raise ProgramNotFoundError(
-                    "the reply's ```python block is empty: write the whole program in it"
-                )
-            return code + "\n"
+    blocks = [
+        fence["code"].strip("\n")
+        for fence in _FENCE.finditer(reply)
+        if fence["language"].lower() in _CODE_LANGUAGES
+    ]
+    if blocks:
+        filled = [code for code in blocks if code.strip()]
+        if not filled:
+            raise ProgramNotFoundError("the reply's ```python block is empty: write the whole program in it")
+        ranked = sorted(enumerate(filled), key=lambda item: (_program_rank(item[1]), item[0]))
+        best_rank = _program_rank(ranked[-1][1])
+        return (ranked[-1][1] if best_rank else filled[0]) + "\n"
     code = reply.strip("\n")
     try:
         ast.parse(code)
@@ -209,6 +218,28 @@ def extract_code(reply: str) -> str:
             f"the reply holds no ```python fenced block and is not a Python program itself{where}"
         ) from None
     return code + "\n"
+
+
+def _program_rank(code: str) -> int:
+    """How surely a block is the program: 2 imports ``skills`` and calls a skill, 1 calls one, 0 neither."""
+    try:
+        tree = ast.parse(code)
+    except (SyntaxError, ValueError):
+        return 0
+    imports = any(
+        (isinstance(node, ast.ImportFrom) and node.module == "skills")
+        or (isinstance(node, ast.Import) and any(alias.name == "skills" for alias in node.names))
+        for node in ast.walk(tree)
+    )
+    calls = any(
+        isinstance(node, ast.Call)
+        and (
+            (isinstance(node.func, ast.Name) and node.func.id in SKILL_NAMES)
+            or (isinstance(node.func, ast.Attribute) and node.func.attr in SKILL_NAMES)
+        )
+        for node in ast.walk(tree)
+    )
+    return 2 if imports and calls else 1 if calls else 0
 
 
 def _ordered_stages(analysis: Mapping[str, str]) -> list[tuple[str, str]]:
