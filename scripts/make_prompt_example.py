@@ -76,7 +76,12 @@ def render(seed: int, folder: Path) -> ExampleDemo:
         forces[kind] = demo.force()
         try:
             findings[kind] = findings_from_plan(
-                plan, detect_force_events(forces[kind]), sensed, force_kind=kind, armband=armband
+                plan,
+                detect_force_events(forces[kind]),
+                sensed,
+                force_kind=kind,
+                armband=armband,
+                tracks=demo.hands,
             )
         except ValueError as error:
             raise ValueError(f"{kind}: {error}") from None

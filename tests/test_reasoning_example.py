@@ -11,7 +11,8 @@ import pytest
 
 from chain_of_modality.plan import TaskPlan
 from chain_of_modality.reasoning import AnalysisConfig, render_stage
-from chain_of_modality.reasoning.example import EXAMPLE_TASK, findings_from_plan, load_example
+from chain_of_modality.hands.features import hand_motion
+from chain_of_modality.reasoning.example import EXAMPLE_TASK, findings_from_plan, load_example, seen_spans
 from chain_of_modality.signals.events import ForceEvent, tier_of
 from chain_of_modality.tasks import TASKS
 
@@ -60,8 +61,12 @@ def test_the_expected_analyses_agree_with_the_expected_plan():
     example = load_example()
     findings = example.findings["emg"]
     assert [action.action for action in findings.hands] == ["press", "grasp", "twist", "release", "press"]
-    for step, action, found in zip(example.plan.steps, findings.hands, findings.objects, strict=True):
-        assert (step.arm, step.start, step.end) == (action.arm, action.start, action.end)
+    seen = seen_spans(example.plan, example.tracks)
+    assert set(seen) == {1, 2, 3}  # the grasp, twist and release of the can, timed as the table shows
+    for index, (step, action, found) in enumerate(
+        zip(example.plan.steps, findings.hands, findings.objects, strict=True)
+    ):
+        assert (step.arm, *seen.get(index, (step.start, step.end))) == (action.arm, action.start, action.end)
         assert found.object == (step.object or "can")
     twist = example.plan.steps[2]
     assert f"twists the can {twist.angle:g} degrees {twist.direction}" in render_stage(
@@ -72,6 +77,20 @@ def test_the_expected_analyses_agree_with_the_expected_plan():
     assert pressing == [0, 1] and all(
         a.event_index is None for a in findings.hands if a.arm != findings.armband
     )
+
+
+def test_the_expected_hand_analysis_is_what_the_bundled_fingertips_show():
+    example = load_example()
+    grasp, twist, release = example.findings["emg"].hands[1:4]
+    motion = hand_motion(example.tracks, "left")
+
+    def aperture(at: float) -> float:
+        return float(np.interp(at, motion.times[motion.seen], motion.aperture_px[motion.seen]))
+
+    assert aperture(grasp.end) < 0.5 * aperture(grasp.start)  # the grip closes in the grasp
+    assert aperture(release.end) > 2 * aperture(release.start)  # and opens in the release
+    turn = motion.rotation_between(twist.start, twist.end)  # positive: counterclockwise on screen
+    assert twist.direction == "clockwise" and -1.5 * twist.angle < turn < -0.5 * twist.angle
 
 
 def test_the_example_follows_the_analysis_settings():

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from chain_of_modality.hands.features import aperture_changes, hand_motion
 from chain_of_modality.hands.tracks import HandTracks, save_hands_json
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.reasoning.analysis_text import (
@@ -58,6 +59,7 @@ _FORCE_DECIMALS = 4
 # Steps whose sound is loud by their force (a grip is silent: the twist it holds scrapes).
 _SOUNDING_BY_FORCE = frozenset({"Press", "Hit", "Wipe", "Insert", "Push_towards", "Move_to"})
 _GROUP_MARGIN_S = 0.3  # [s] a detected event may start or end this much outside its steps' span
+_SEEN_WITHIN_S = 1.0  # [s] a grip change this near its step's span in the plan is that step, as seen
 _VISIBLE_PEAK = 0.05  # weaker events vanish in a 2-decimal force table
 # The hand action each skill shows as.
 _ACTIONS: dict[str, HandAction] = {
@@ -216,6 +218,40 @@ def _senses(step: Step, force_kind: ForceKind) -> bool:
     return force_kind == "emg" or step.skill in _SOUNDING_BY_FORCE
 
 
+def seen_spans(plan: TaskPlan, tracks: HandTracks) -> dict[int, tuple[float, float]]:
+    """The time span [s] each grasp, release and held twist of ``plan`` shows in the fingertip tracks.
+
+    A grasp is the closing of its arm's grip nearest its span in the plan (within
+    :data:`_SEEN_WITHIN_S`), a release the opening; a twist between a grasp and a release of its
+    arm lasts from the one's end to the other's start. Steps not seen so keep the plan's span.
+    """
+    spans: dict[int, tuple[float, float]] = {}
+    for arm in dict.fromkeys(step.arm for step in plan.steps):
+        changes = aperture_changes(hand_motion(tracks, arm))
+        for index, step in enumerate(plan.steps):
+            if step.arm != arm or step.skill not in ("Grasp", "Release") or step.start is None:
+                continue
+            kind = "close" if step.skill == "Grasp" else "open"
+            near = [
+                change
+                for change in changes
+                if change.kind == kind
+                and change.end >= step.start - _SEEN_WITHIN_S
+                and change.start <= step.end + _SEEN_WITHIN_S
+            ]
+            if near:
+                change = min(near, key=lambda change: abs(change.start - step.start))
+                spans[index] = (round(change.start, 3), round(change.end, 3))
+    for index, step in enumerate(plan.steps):
+        own = [j for j, other in enumerate(plan.steps) if other.arm == step.arm]
+        at = own.index(index)
+        before, after = own[at - 1] if at else None, own[at + 1] if at + 1 < len(own) else None
+        if step.skill == "Twist" and before in spans and after in spans:
+            if plan.steps[before].skill == "Grasp" and plan.steps[after].skill == "Release":
+                spans[index] = (spans[before][1], spans[after][0])
+    return spans
+
+
 def frame_file(index: int) -> str:
     """File name of bundled frame ``index``."""
     return f"{index:03d}.jpg"
@@ -228,11 +264,15 @@ def findings_from_plan(
     *,
     force_kind: ForceKind,
     armband: str | None,
+    tracks: HandTracks | None = None,
 ) -> Findings:
     """The expected findings of a demonstration from its ground truth, checked against its force events.
 
     Each plan step becomes one hand action (with the step's time span, direction and angle) and
     one object finding (the step's object, else the object the arm holds; the step's target).
+    With the fingertip ``tracks``, a grasp, release or twist is timed as the fingertip table shows
+    it (:func:`seen_spans`), since the expected analysis must say what the table shows, not when
+    the scripted performance meant the step.
     Each group of steps (a contraction the sensor registers) becomes one force finding, made of
     the detected events within the group's time span (give or take :data:`_GROUP_MARGIN_S`):
     from the first one's start to the last one's end, with their highest peak and held force. A
@@ -247,6 +287,7 @@ def findings_from_plan(
         groups: the indices of the plan steps of each contraction the sensor registers, in time order.
         force_kind: ``emg`` or ``audio``.
         armband: the arm wearing the armband (``emg``).
+        tracks: the demonstration's fingertip tracks, or None to keep the plan's spans.
 
     Returns:
         The findings.
@@ -297,12 +338,12 @@ def findings_from_plan(
         force.append(finding)
     hands, objects = [], []
     held_objects: dict[str, str | None] = {}
+    seen = seen_spans(plan, tracks) if tracks is not None else {}
     for index, step in enumerate(plan.steps):
         direction = "up" if step.skill == "Lift" else step.direction
         action = _ACTIONS[step.skill]
-        hands.append(
-            HandFinding(step.arm, action, step.start, step.end, event_of.get(index), direction, step.angle)
-        )
+        start, end = seen.get(index, (step.start, step.end))
+        hands.append(HandFinding(step.arm, action, start, end, event_of.get(index), direction, step.angle))
         objects.append(ObjectFinding(index, step.object or held_objects.get(step.arm), step.target))
         if step.skill == "Grasp":
             held_objects[step.arm] = step.object
