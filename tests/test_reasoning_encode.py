@@ -152,11 +152,12 @@ def test_hints_say_what_the_tools_detect_in_each_modality():
     assert hints.force.splitlines()[1] == "1. 0.85-2.30 s: firm (held 0.72, peak 0.81)"
     grips = hints.hand
     close = re.search(
-        r"(\d\.\d\d) s: right grip closes \((\d+) -> (\d+) px\), then turns (\d+) degrees counterclockwise",
+        r"(\d\.\d\d) s: right grip closes \((\d+) -> (\d+) px\), turns (\d+) degrees counterclockwise on "
+        r"screen while fully closed \((\d\.\d\d)-(\d\.\d\d) s\)",
         grips,
     )
     assert close and 0.75 <= float(close[1]) <= 1.0 and int(close[2]) >= 55 and int(close[3]) <= 25
-    assert 75 <= int(close[4]) <= 95
+    assert 75 <= int(close[4]) <= 95 and float(close[1]) < float(close[5]) < float(close[6])
     assert re.search(r"\d\.\d\d s: right grip opens", grips)
     motion = grips.split("Hand motion during each force event")[1]
     turning = r"right hand path \d+ px, turns \d+ degrees counterclockwise on screen"

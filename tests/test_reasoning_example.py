@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from chain_of_modality.hands.features import hand_motion
 from chain_of_modality.plan import TaskPlan
 from chain_of_modality.reasoning import AnalysisConfig, render_stage
-from chain_of_modality.hands.features import hand_motion
 from chain_of_modality.reasoning.example import EXAMPLE_TASK, findings_from_plan, load_example, seen_spans
 from chain_of_modality.signals.events import ForceEvent, tier_of
 from chain_of_modality.tasks import TASKS

@@ -82,7 +82,9 @@ SKILLS: tuple[Skill, ...] = (
             Param("direction", "twist", True, "'clockwise' or 'counterclockwise' seen from above"),
             Param("angle", "angle", True, "rotation of the wrist in degrees"),
         ),
-        "rotate the wrist, turning what the hand holds",
+        "rotate the wrist, turning what the hand holds; with the hand open (after a Release) it turns "
+        "only the hand, e.g. back to its start before grasping again, as in turning a cap in several "
+        "twists",
     ),
     Skill(
         "Push_towards",

@@ -17,7 +17,7 @@ import types
 from dataclasses import dataclass
 
 from chain_of_modality.demo.folder import MultimodalDemo
-from chain_of_modality.reasoning.analysis_text import render_plan, render_stage
+from chain_of_modality.reasoning.analysis_text import render_stage
 from chain_of_modality.reasoning.builtin import BuiltinReasoner
 from chain_of_modality.reasoning.config import AnalysisConfig
 from chain_of_modality.reasoning.errors import ReasoningConfigError
@@ -149,7 +149,7 @@ def _stand_ins(prompts: PromptBuilder) -> dict[str, str]:
         replies[modality] = (
             f"{STAND_IN_NOTE.format(stage=modality)}\n{render_stage(modality, findings, known)}"
         )
-    replies[FINAL_STAGE] = f"{STAND_IN_NOTE.format(stage=FINAL_STAGE)}\n{render_plan(prompts.example_plan)}"
+    replies[FINAL_STAGE] = f"{STAND_IN_NOTE.format(stage=FINAL_STAGE)}\n{prompts.example_plan_text()}"
     return replies
 
 

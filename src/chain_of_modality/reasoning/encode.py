@@ -395,10 +395,16 @@ def _grip_hints(motions: Sequence[HandMotion], scale: float) -> str:
 
 
 def _turn_while_closed(motion: HandMotion, close: ApertureChange, opening: ApertureChange) -> str:
+    """The grip's turn while fully closed, with its span: a turn during the closing is not in it.
+
+    The span is given because the per-event hints measure over the force event, which may start
+    while the grip is still closing: two turns of one hand over different spans, not a contradiction.
+    """
     turn = motion.rotation_between(close.end, opening.start)
+    span = _span(close.end, opening.start)
     if math.isnan(turn) or abs(turn) < TURN_MIN_DEG:
-        return ", no turn while closed"
-    return f", then turns {_turn(turn)} while closed"
+        return f", no turn while fully closed ({span})"
+    return f", turns {_turn(turn)} while fully closed ({span})"
 
 
 def _event_motion_hints(motions: Sequence[HandMotion], events: Sequence[ForceEvent], scale: float) -> str:

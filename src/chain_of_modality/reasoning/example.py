@@ -207,7 +207,7 @@ def write_example(example: ExampleDemo, folder: Path) -> None:
     (folder / BUNDLE_FILE).write_text(text + "\n", encoding="utf-8")
 
 
-def _senses(step: Step, force_kind: ForceKind) -> bool:
+def senses(step: Step, force_kind: ForceKind) -> bool:
     """Whether the sensor measures the force of ``step``.
 
     An armband measures every force; a microphone only the force of a step that makes its sound by
@@ -246,9 +246,9 @@ def seen_spans(plan: TaskPlan, tracks: HandTracks) -> dict[int, tuple[float, flo
         own = [j for j, other in enumerate(plan.steps) if other.arm == step.arm]
         at = own.index(index)
         before, after = own[at - 1] if at else None, own[at + 1] if at + 1 < len(own) else None
-        if step.skill == "Twist" and before in spans and after in spans:
-            if plan.steps[before].skill == "Grasp" and plan.steps[after].skill == "Release":
-                spans[index] = (spans[before][1], spans[after][0])
+        held = before in spans and after in spans and plan.steps[before].skill == "Grasp"
+        if step.skill == "Twist" and held and plan.steps[after].skill == "Release":
+            spans[index] = (spans[before][1], spans[after][0])
     return spans
 
 
@@ -328,7 +328,7 @@ def findings_from_plan(
         finding = ForceEvent(
             found[0].start, max(e.end for e in found), max(e.peak for e in found), tier_of(held), held
         )
-        forces = [plan.steps[j].force for j in group if _senses(plan.steps[j], force_kind)]
+        forces = [plan.steps[j].force for j in group if senses(plan.steps[j], force_kind)]
         if forces and tier_of(forces[0] / 100) != finding.tier:
             expected = tier_of(forces[0] / 100)
             raise ValueError(

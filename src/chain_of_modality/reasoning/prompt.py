@@ -19,14 +19,17 @@ from typing import Literal
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.plan.skills import MOTION_DIRECTIONS, SKILLS, TWIST_DIRECTIONS
 from chain_of_modality.reasoning.analysis_text import (
+    PLAN_LABEL,
     STAGE_HEADINGS,
     Findings,
-    render_plan,
     render_sections,
     render_stage,
 )
+from chain_of_modality.reasoning.builtin.hands import holds_for_other
+from chain_of_modality.reasoning.builtin.plan import BRACING_FORCE, UNMEASURED_FORCE
 from chain_of_modality.reasoning.config import AnalysisConfig, Modality
 from chain_of_modality.reasoning.encode import Frame, force_table, hand_table
+from chain_of_modality.reasoning.example import senses
 from chain_of_modality.reasoning.material import Material
 from chain_of_modality.reasoning.templates import fill, fill_parts
 from chain_of_modality.signals.events import FIRM_FROM, LIGHT_BELOW
@@ -43,6 +46,8 @@ FRAME_LABEL = "frame at t={time:.2f} s"
 """The text before each frame (the image modality's description explains it)."""
 
 _MIRRORED_VIEW = " (the video is mirrored: turns on screen appear reversed)"
+UNMEASURED_NOTE = "# force not measured"
+"""The comment the prompts teach for a step whose force no sensor measured (see ``skills.md``)."""
 _EXAMPLE_STEP = Step(skill="Grasp", arm="left", object="can", force=80)
 
 
@@ -115,9 +120,7 @@ class PromptBuilder:
 
     def final_turn(self) -> Message:
         """The last turn of the chain: the example's plan and the request for the demo's plan."""
-        text = fill(
-            "turn_final", example_plan=render_plan(self.example_plan), instruction=self._plan_instruction()
-        )
+        text = fill("turn_final", example_plan=self.example_plan_text(), instruction=self._plan_instruction())
         return Message.text("user", text)
 
     def one_request(self, layout: Layout, answer: Answer) -> Message:
@@ -145,11 +148,33 @@ class PromptBuilder:
         text = fill(
             "turn_sep_final",
             example_analyses=render_sections(self._example_stages(chained=False)),
-            example_plan=render_plan(self.example_plan),
+            example_plan=self.example_plan_text(),
             demo_analyses=render_sections({m: analyses[m] for m in self.modalities}),
             instruction=self._plan_instruction(),
         )
         return Message.text("user", text)
+
+    def example_plan_text(self, *, label: bool = True) -> str:
+        """The example's plan as its analyses can know it: a force no sensor measured is the default.
+
+        Such a force is written as the prompts teach (``skills.md``): medium
+        (:data:`~.builtin.plan.UNMEASURED_FORCE`), firm (:data:`~.builtin.plan.BRACING_FORCE`) for a
+        grip that holds while the other hand works, the line ending in :data:`UNMEASURED_NOTE`; the
+        example would otherwise teach reading a force off data that hold none.
+
+        Args:
+            label: whether to begin with :data:`~.analysis_text.PLAN_LABEL`.
+        """
+        hands = self.example_findings.hands
+        lines = []
+        for index, step in enumerate(self.example_plan.steps):
+            measured = senses(step, self.example_findings.force_kind) and hands[index].event_index is not None
+            if step.force is None or measured:
+                lines.append(step.to_text())
+                continue
+            force = BRACING_FORCE if holds_for_other(hands, index) else UNMEASURED_FORCE
+            lines.append(f"{step.model_copy(update={'force': force}).to_text()}  {UNMEASURED_NOTE}")
+        return "\n".join([PLAN_LABEL, *lines] if label else lines)
 
     # --- data ----------------------------------------------------------------------------------
 
@@ -267,9 +292,9 @@ class PromptBuilder:
 
     def _example_answer(self, answer: Answer) -> str:
         if answer == "direct":
-            return render_plan(self.example_plan)
+            return self.example_plan_text()
         stages = self._example_stages(chained=answer == "chained")
-        return render_sections({**stages, "final": self.example_plan.to_text()})
+        return render_sections({**stages, "final": self.example_plan_text(label=False)})
 
     def _plan_instruction(self) -> str:
         return fill("instruction_plan", plan_format=fill("instruction_plan_format"))
@@ -303,6 +328,8 @@ def skills_text() -> str:
     return fill(
         "skills",
         example_step=_EXAMPLE_STEP.to_text(),
+        unmeasured=f"{UNMEASURED_FORCE:g}",
+        bracing=f"{BRACING_FORCE:g}",
         arm_meaning=SKILLS[0].params[0].meaning,
         light_below=f"{LIGHT_BELOW * 100:g}",
         firm_from=f"{FIRM_FROM * 100:g}",
