@@ -100,13 +100,16 @@ def test_com_sends_one_modality_a_turn_then_asks_for_the_plan(demo, openai_fake)
     assert [role for role, _ in first] == ["system", "user"]
     assert force in texts(first[1]) and texts(first[1]).count(FORCE_HEADER) == 2
     assert not images(first[1]) and HAND_HEADER not in texts(first[1])
-    # Hand turn: carries the force analysis, adds the fingertip series, still no image, no new force data.
+    # Hand turn: carries the force analysis, not the force data again (a note stands for that turn),
+    # adds the fingertip series, still no image.
     assert [role for role, _ in second] == ["system", "user", "assistant", "user"]
-    assert second[:2] == first and texts(second[2]) == FORCE_REPLY
+    assert second[0] == first[0] and texts(second[2]) == FORCE_REPLY
+    assert "left out" in texts(second[1]) and FORCE_HEADER not in texts(second[1])
     assert hands in texts(second[3]) and texts(second[3]).count(HAND_HEADER) == 2
     assert FORCE_HEADER not in texts(second[3]) and not any(images(turn) for turn in second)
-    # Image turn: the K frames of the example and of the demo, after both earlier analyses.
-    assert third[:4] == second and texts(third[4]) == HAND_REPLY
+    # Image turn: the K frames of the example and of the demo, after both earlier analyses (not their data).
+    assert third[:3] == second[:3] and texts(third[4]) == HAND_REPLY
+    assert not any(HAND_HEADER in texts(turn) or FORCE_HEADER in texts(turn) for turn in third[:5])
     frames = images(third[5])
     assert len(frames) == 2 * config.frames
     assert {image_size(frame) for frame in frames[config.frames :]} == {(256, 192)}  # the demo's own size
@@ -114,9 +117,11 @@ def test_com_sends_one_modality_a_turn_then_asks_for_the_plan(demo, openai_fake)
     parts = third[5][1]
     labels = [parts[i - 1].splitlines()[-1] for i, part in enumerate(parts) if not isinstance(part, str)]
     assert all(re.fullmatch(r"frame at t=\d+\.\d\d s", label) for label in labels)  # each frame says its time
-    # Final turn: every analysis above it, a request for the plan and no new data.
-    assert last[:6] == third and texts(last[6]) == IMAGE_REPLY
-    assert "Final plan:" in texts(last[7]) and not images(last[7]) and FORCE_HEADER not in texts(last[7])
+    # Final turn: every analysis above it, the skills, a request for the plan, and no data at all.
+    assert last[:5] == third[:5] and texts(last[6]) == IMAGE_REPLY
+    assert "Final plan:" in texts(last[7]) and "- Grasp(arm, object, force)" in texts(last[7])
+    assert "- Grasp(" not in texts(first[0])  # the skills come with the plan request only
+    assert not any(images(turn) or FORCE_HEADER in texts(turn) for turn in last)
 
     assert result.plan == TaskPlan.from_text(PLAN_TEXT)
     assert dict(result.stages) == {
@@ -218,7 +223,8 @@ def test_modality_ablations_remove_their_parts_from_every_request(demo, openai_f
     assert len(turns) == len(modalities) + 1  # a turn per modality, then the plan
     everything = "\n".join(texts(turn) for conversation in turns for turn in conversation)
     assert not any(text in everything for text in absent)
-    assert any(images(turn) for turn in turns[-1]) == ("image" in modalities)
+    assert any(images(turn) for conversation in turns for turn in conversation) == ("image" in modalities)
+    assert not any(images(turn) for turn in turns[-1])  # the plan request carries analyses, not frames
     assert list(result.stages) == [*modalities, "final"]
 
 

@@ -12,7 +12,8 @@ written one row a second: the row's start time, ``|``, then the values at ``t``,
 Fingertip table (:func:`hand_table`): one row a sample, the mean position over the bin of the
 thumb tip and middle fingertip of the left and right hand, ``x,y`` in integer pixels of the image
 the prompt's frames have (x to the right, y down, from the top-left corner), ``-`` for a hand
-unseen during the whole bin::
+unseen during the whole bin; a row where no fingertip moved :data:`STILL_PX` since the row
+before it is left out (the hands are still)::
 
     t_s L_thumb L_middle R_thumb R_middle
     0.0 - - 402,251 431,220
@@ -56,6 +57,9 @@ JPEG_QUALITY = 85
 
 FORCE_DECIMALS = 2
 """Decimals of force values (0.01 of full force: finer than the sensors' noise)."""
+
+STILL_PX = 6.0
+"""A fingertip table row is left out while no fingertip moved this far [px] since the last row written."""
 
 TURN_MIN_DEG = 15.0
 """Smallest rotation [deg] the hints call a turn: below it, tracker jitter dominates."""
@@ -188,20 +192,39 @@ def force_table(series: ForceSeries, start: float = 0.0, end: float = math.inf) 
 
 
 def hand_table(series: HandSeries, start: float = 0.0, end: float = math.inf) -> str:
-    """The samples in ``[start, end)`` as the fingertip table of the module docstring ('' if none)."""
+    """The samples in ``[start, end)`` as the fingertip table of the module docstring ('' if none).
+
+    A row where the hands are still is left out: one whose every fingertip is within
+    :data:`STILL_PX` of where the last row written shows it, with the same hands seen (the first
+    and last rows are always written). A held grip or a resting hand then costs one row, not one
+    a sample, and each row written is a change of the hands.
+    """
     keep = np.flatnonzero((series.times >= start - 1e-9) & (series.times < end - 1e-9))
     if not len(keep):
         return ""
     decimals = time_decimals(series.rate_hz)
     lines = ["t_s " + " ".join(_HAND_COLUMNS)]
+    written: np.ndarray | None = None
     for k in keep:
+        points = series.points[k]
+        if written is not None and k != keep[-1] and _still(written, points):
+            continue
+        written = points
         cells = [f"{series.times[k]:.{decimals}f}"]
         for hand in range(2):
             for tip in range(2):
-                x, y = series.points[k, hand, tip]
+                x, y = points[hand, tip]
                 cells.append(_UNSEEN if math.isnan(x) else f"{round(x)},{round(y)}")
         lines.append(" ".join(cells))
     return "\n".join(lines)
+
+
+def _still(before: np.ndarray, now: np.ndarray) -> bool:
+    """Whether the same hands are seen and no fingertip moved :data:`STILL_PX` or more [px]."""
+    if not np.array_equal(np.isnan(before), np.isnan(now)):
+        return False
+    seen = ~np.isnan(now)
+    return bool(np.all(np.abs(now[seen] - before[seen]) < STILL_PX))
 
 
 def force_text(signal: ForceSignal, rate_hz: float) -> str:

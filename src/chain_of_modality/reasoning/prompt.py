@@ -28,7 +28,7 @@ from chain_of_modality.reasoning.analysis_text import (
 from chain_of_modality.reasoning.builtin.hands import holds_for_other
 from chain_of_modality.reasoning.builtin.plan import BRACING_FORCE, UNMEASURED_FORCE
 from chain_of_modality.reasoning.config import AnalysisConfig, Modality
-from chain_of_modality.reasoning.encode import Frame, force_table, hand_table
+from chain_of_modality.reasoning.encode import STILL_PX, Frame, force_table, hand_table
 from chain_of_modality.reasoning.example import senses
 from chain_of_modality.reasoning.material import Material
 from chain_of_modality.reasoning.templates import fill, fill_parts
@@ -83,17 +83,19 @@ class PromptBuilder:
 
     # --- messages ------------------------------------------------------------------------------
 
-    def system(self, framing: str) -> Message:
+    def system(self, framing: str, *, skills: bool = True) -> Message:
         """The system message: the job, the modalities, the strategy's framing, the skills.
 
         Args:
             framing: the strategy's framing template (``framing_com``, ...).
+            skills: whether the skills are in it; else they come with :meth:`final_turn` (a
+                conversation pays its system message in every request, and only the plan needs them).
         """
         text = fill(
             "system",
             modality_list="\n".join(fill(f"modality_list_{self._key(m)}") for m in self.modalities),
             framing=fill(framing, order=", ".join(STAGE_NAMES[m] for m in self.modalities)),
-            skills=skills_text(),
+            skills=fill("skills_section", skills=skills_text()) if skills else fill("skills_later"),
         )
         return Message.text("system", text)
 
@@ -118,10 +120,27 @@ class PromptBuilder:
         )
         return Message("user", parts)
 
-    def final_turn(self) -> Message:
-        """The last turn of the chain: the example's plan and the request for the demo's plan."""
-        text = fill("turn_final", example_plan=self.example_plan_text(), instruction=self._plan_instruction())
+    def final_turn(self, *, skills: bool = False) -> Message:
+        """The last turn of the chain: the example's plan and the request for the demo's plan.
+
+        Args:
+            skills: whether to give the skills here (when the system message left them out).
+        """
+        text = fill(
+            "turn_final",
+            skills=fill("skills_section", skills=skills_text()) + "\n" if skills else "",
+            example_plan=self.example_plan_text(),
+            instruction=self._plan_instruction(),
+        )
         return Message.text("user", text)
+
+    def stage_recap(self, modality: Modality) -> Message:
+        """What stands for a stage turn in the requests after it: a note that its data are left out.
+
+        The chain needs each stage's analysis, not its data again: the next stages refine the
+        analyses, and a conversation would otherwise pay every modality's data in every request.
+        """
+        return Message.text("user", fill("turn_stage_recap", stage=STAGE_NAMES[modality]))
 
     def one_request(self, layout: Layout, answer: Answer) -> Message:
         """The user message of a one-request strategy.
@@ -261,7 +280,7 @@ class PromptBuilder:
                     fill(f"modality_{self._key(modality)}", step_s=step, per_row=per_row, **tiers, **extra)
                 )
             elif modality == "hand":
-                texts.append(fill("modality_hand", step_s=step))
+                texts.append(fill("modality_hand", step_s=step, still_px=f"{STILL_PX:g}"))
             else:
                 texts.append(fill("modality_image"))
         if self.config.hints and {"force", "hand"} & set(modalities):

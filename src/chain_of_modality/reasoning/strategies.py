@@ -7,7 +7,9 @@ stand-in replies for a preview). The requests, for modalities M (in the order fo
 - ``com`` (:class:`ChainOfModality`): a conversation. One user turn per modality of M, each
   holding only that modality (its description, the example's data and expected analysis, the
   demo's data) and, from the second on, asking to refine the previous analysis; the model's
-  analyses stay in the conversation; a last turn asks for the plan. len(M) + 1 requests.
+  analyses stay in the conversation, while each earlier turn's data is replaced by a note that
+  it is left out (the chain needs the analyses, not the data again); a last turn gives the
+  skills and asks for the plan. len(M) + 1 requests.
 - ``com`` with ``chain="single"`` (:class:`ChainOfModalitySingle`): the same staged instructions in
   one request; the answer has one section per stage, each refining the previous, then the plan.
 - ``merged`` (:class:`Merged`): one request, all modalities interleaved in time; answer: the plan.
@@ -216,13 +218,14 @@ class ChainOfModality(ReasoningStrategy):
 
     def run(self, prompts: PromptBuilder, session: Session) -> Outcome:
         """One turn per modality (its data only), the analyses kept in the conversation, then the plan."""
-        conversation = [prompts.system("framing_com")]
+        conversation = [prompts.system("framing_com", skills=False)]
         stages: dict[str, str] = {}
         for modality in prompts.modalities:
-            conversation.append(prompts.stage_turn(modality, known=list(stages)))
-            stages[modality] = session.analysis(conversation, modality)
-            conversation.append(Message.text("assistant", stages[modality]))
-        conversation.append(prompts.final_turn())
+            stages[modality] = session.analysis(
+                [*conversation, prompts.stage_turn(modality, known=list(stages))], modality
+            )
+            conversation += [prompts.stage_recap(modality), Message.text("assistant", stages[modality])]
+        conversation.append(prompts.final_turn(skills=True))
         answer = session.plan(conversation)
         return Outcome({**stages, FINAL_STAGE: answer.last}, answer.parsed)
 
