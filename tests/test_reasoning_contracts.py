@@ -29,7 +29,7 @@ from chain_of_modality.reasoning import (
 from chain_of_modality.reasoning.encode import force_table, hand_table
 from chain_of_modality.reasoning.example import load_example
 from chain_of_modality.reasoning.material import demo_material
-from chain_of_modality.reasoning.templates import fill
+from chain_of_modality.reasoning.prompt import stage_instruction
 from chain_of_modality.vlm import ImagePart, Message, ModelRefusal, ModelReplyUnusable, TextPart
 from chain_of_modality.vlm.reask import REASK_TEMPLATE
 from chain_of_modality.vlm.tokens import estimate_tokens
@@ -195,7 +195,7 @@ def test_single_chain_puts_the_staged_instructions_in_one_request(demo, openai_f
     assert positions == sorted(positions)
     assert FORCE_HEADER in user and HAND_HEADER in user and images(conversation[1])
     assert "builds on the ones before it" in user
-    assert all(fill(f"instruction_{stage}") in user for stage in ("force", "hand", "image"))
+    assert all(stage_instruction(stage) in user for stage in ("force", "hand", "image"))
     assert dict(result.stages) == {
         "force": FORCE_REPLY,
         "hand": HAND_REPLY,

@@ -56,7 +56,7 @@ def _object(required: bool, meaning: str) -> Param:
 
 
 def _force(required: bool, meaning: str) -> Param:
-    return Param("force", "force", required, meaning + " (0-100: light < 34 <= medium < 67 <= firm)")
+    return Param("force", "force", required, meaning + " (0-100)")
 
 
 SKILLS: tuple[Skill, ...] = (

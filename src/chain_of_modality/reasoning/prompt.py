@@ -34,6 +34,7 @@ from chain_of_modality.reasoning.material import Material
 from chain_of_modality.reasoning.templates import fill, fill_parts
 from chain_of_modality.signals.events import FIRM_FROM, LIGHT_BELOW
 from chain_of_modality.signals.force import DEFAULT_DB_RANGE
+from chain_of_modality.tiers import TIERS
 from chain_of_modality.vlm.messages import ImagePart, Message, Part, TextPart
 
 Layout = Literal["separate", "interleaved"]
@@ -106,7 +107,7 @@ class PromptBuilder:
             modality: the stage.
             known: the modalities analysed before, that this analysis refines (empty: on its own).
         """
-        instruction = fill(f"instruction_{modality}")
+        instruction = stage_instruction(modality)
         if known:
             instruction = f"{fill('instruction_refine')} {instruction}"
         parts = fill_parts(
@@ -322,9 +323,7 @@ class PromptBuilder:
         if answer == "direct":
             return self._plan_instruction()
         lines = [
-            fill(
-                "section_line", heading=STAGE_HEADINGS[modality], instruction=fill(f"instruction_{modality}")
-            )
+            fill("section_line", heading=STAGE_HEADINGS[modality], instruction=stage_instruction(modality))
             for modality in self.modalities
         ]
         lines.append(fill("section_line", heading=STAGE_HEADINGS["final"], instruction=fill("section_plan")))
@@ -356,6 +355,12 @@ def skills_text() -> str:
         motion_directions=", ".join(f"'{d}'" for d in MOTION_DIRECTIONS),
         skill_lines="\n".join(lines),
     )
+
+
+def stage_instruction(modality: Modality) -> str:
+    """The instruction of a stage (the force stage's names the tiers of :mod:`chain_of_modality.tiers`)."""
+    tiers = ", ".join(TIERS[:-1]) + " or " + TIERS[-1]
+    return fill(f"instruction_{modality}", **({"tiers": tiers} if modality == "force" else {}))
 
 
 def frame_parts(material: Material) -> tuple[Part, ...]:

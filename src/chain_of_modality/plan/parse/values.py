@@ -8,23 +8,24 @@ from typing import Any
 
 from chain_of_modality.plan.aliases import NAME_PATTERN, normalise_name
 from chain_of_modality.plan.parse.text import unquote
-from chain_of_modality.plan.skills import ARMS, Param
-from chain_of_modality.tiers import TIER_FORCE, force_tier
+from chain_of_modality.plan.skills import ARMS, MOTION_DIRECTIONS, TWIST_DIRECTIONS, Param
+from chain_of_modality.tiers import TIER_FORCE, TIERS, force_tier
 
 NUMBER = r"\d+(?:\.\d+)?"
 """A decimal number as a regular expression."""
 
 KIND_HINTS = {
-    "arm": "left or right",
+    "arm": " or ".join(ARMS),
     "name": "an object name",
-    "force": "0-100 or light/medium/firm",
+    "force": "0-100 or " + "/".join(TIERS),
     "angle": "degrees, e.g. 180",
-    "twist": "clockwise or counterclockwise",
-    "motion": "left, right, forward, backward, up or down",
+    "twist": " or ".join(TWIST_DIRECTIONS),
+    "motion": ", ".join(MOTION_DIRECTIONS[:-1]) + " or " + MOTION_DIRECTIONS[-1],
 }
 """What a value of each parameter kind looks like, for messages."""
 
-_FORCE_WORDS = {
+_FORCE_WORDS = {  # the tiers' own names (chain_of_modality.tiers.TIERS) and words models use for them
+    **{tier: tier for tier in TIERS},
     **dict.fromkeys(("light", "soft", "gentle", "low", "weak", "slight"), "light"),
     **dict.fromkeys(("medium", "moderate", "normal", "mid", "intermediate"), "medium"),
     **dict.fromkeys(("firm", "hard", "strong", "high", "tight", "heavy", "full"), "firm"),
