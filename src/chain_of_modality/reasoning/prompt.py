@@ -129,7 +129,7 @@ class PromptBuilder:
         """
         text = fill(
             "turn_final",
-            skills=fill("skills_section", skills=skills_text()) + "\n" if skills else "",
+            skills=fill("skills_section", skills=skills_text()) + "\n\n" if skills else "",
             example_plan=self.example_plan_text(),
             instruction=self._plan_instruction(),
         )
