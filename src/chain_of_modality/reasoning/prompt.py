@@ -19,18 +19,22 @@ from typing import Literal
 from chain_of_modality.plan.schema import Step, TaskPlan
 from chain_of_modality.plan.skills import MOTION_DIRECTIONS, SKILLS, TWIST_DIRECTIONS
 from chain_of_modality.reasoning.analysis_text import (
+    PLAN_LABEL,
     STAGE_HEADINGS,
     Findings,
-    render_plan,
     render_sections,
     render_stage,
 )
+from chain_of_modality.reasoning.builtin.hands import holds_for_other
+from chain_of_modality.reasoning.builtin.plan import BRACING_FORCE, UNMEASURED_FORCE
 from chain_of_modality.reasoning.config import AnalysisConfig, Modality
-from chain_of_modality.reasoning.encode import Frame, force_table, hand_table
+from chain_of_modality.reasoning.encode import STILL_PX, Frame, force_table, hand_table
+from chain_of_modality.reasoning.example import senses
 from chain_of_modality.reasoning.material import Material
 from chain_of_modality.reasoning.templates import fill, fill_parts
 from chain_of_modality.signals.events import FIRM_FROM, LIGHT_BELOW
 from chain_of_modality.signals.force import DEFAULT_DB_RANGE
+from chain_of_modality.tiers import TIERS
 from chain_of_modality.vlm.messages import ImagePart, Message, Part, TextPart
 
 Layout = Literal["separate", "interleaved"]
@@ -43,6 +47,8 @@ FRAME_LABEL = "frame at t={time:.2f} s"
 """The text before each frame (the image modality's description explains it)."""
 
 _MIRRORED_VIEW = " (the video is mirrored: turns on screen appear reversed)"
+UNMEASURED_NOTE = "# force not measured"
+"""The comment the prompts teach for a step whose force no sensor measured (see ``skills.md``)."""
 _EXAMPLE_STEP = Step(skill="Grasp", arm="left", object="can", force=80)
 
 
@@ -78,17 +84,19 @@ class PromptBuilder:
 
     # --- messages ------------------------------------------------------------------------------
 
-    def system(self, framing: str) -> Message:
+    def system(self, framing: str, *, skills: bool = True) -> Message:
         """The system message: the job, the modalities, the strategy's framing, the skills.
 
         Args:
             framing: the strategy's framing template (``framing_com``, ...).
+            skills: whether the skills are in it; else they come with :meth:`final_turn` (a
+                conversation pays its system message in every request, and only the plan needs them).
         """
         text = fill(
             "system",
             modality_list="\n".join(fill(f"modality_list_{self._key(m)}") for m in self.modalities),
             framing=fill(framing, order=", ".join(STAGE_NAMES[m] for m in self.modalities)),
-            skills=skills_text(),
+            skills=fill("skills_section", skills=skills_text()) if skills else fill("skills_later"),
         )
         return Message.text("system", text)
 
@@ -99,7 +107,7 @@ class PromptBuilder:
             modality: the stage.
             known: the modalities analysed before, that this analysis refines (empty: on its own).
         """
-        instruction = fill(f"instruction_{modality}")
+        instruction = stage_instruction(modality)
         if known:
             instruction = f"{fill('instruction_refine')} {instruction}"
         parts = fill_parts(
@@ -113,12 +121,27 @@ class PromptBuilder:
         )
         return Message("user", parts)
 
-    def final_turn(self) -> Message:
-        """The last turn of the chain: the example's plan and the request for the demo's plan."""
+    def final_turn(self, *, skills: bool = False) -> Message:
+        """The last turn of the chain: the example's plan and the request for the demo's plan.
+
+        Args:
+            skills: whether to give the skills here (when the system message left them out).
+        """
         text = fill(
-            "turn_final", example_plan=render_plan(self.example_plan), instruction=self._plan_instruction()
+            "turn_final",
+            skills=fill("skills_section", skills=skills_text()) + "\n\n" if skills else "",
+            example_plan=self.example_plan_text(),
+            instruction=self._plan_instruction(),
         )
         return Message.text("user", text)
+
+    def stage_recap(self, modality: Modality) -> Message:
+        """What stands for a stage turn in the requests after it: a note that its data are left out.
+
+        The chain needs each stage's analysis, not its data again: the next stages refine the
+        analyses, and a conversation would otherwise pay every modality's data in every request.
+        """
+        return Message.text("user", fill("turn_stage_recap", stage=STAGE_NAMES[modality]))
 
     def one_request(self, layout: Layout, answer: Answer) -> Message:
         """The user message of a one-request strategy.
@@ -145,11 +168,33 @@ class PromptBuilder:
         text = fill(
             "turn_sep_final",
             example_analyses=render_sections(self._example_stages(chained=False)),
-            example_plan=render_plan(self.example_plan),
+            example_plan=self.example_plan_text(),
             demo_analyses=render_sections({m: analyses[m] for m in self.modalities}),
             instruction=self._plan_instruction(),
         )
         return Message.text("user", text)
+
+    def example_plan_text(self, *, label: bool = True) -> str:
+        """The example's plan as its analyses can know it: a force no sensor measured is the default.
+
+        Such a force is written as the prompts teach (``skills.md``): medium
+        (:data:`~.builtin.plan.UNMEASURED_FORCE`), firm (:data:`~.builtin.plan.BRACING_FORCE`) for a
+        grip that holds while the other hand works, the line ending in :data:`UNMEASURED_NOTE`; the
+        example would otherwise teach reading a force off data that hold none.
+
+        Args:
+            label: whether to begin with :data:`~.analysis_text.PLAN_LABEL`.
+        """
+        hands = self.example_findings.hands
+        lines = []
+        for index, step in enumerate(self.example_plan.steps):
+            measured = senses(step, self.example_findings.force_kind) and hands[index].event_index is not None
+            if step.force is None or measured:
+                lines.append(step.to_text())
+                continue
+            force = BRACING_FORCE if holds_for_other(hands, index) else UNMEASURED_FORCE
+            lines.append(f"{step.model_copy(update={'force': force}).to_text()}  {UNMEASURED_NOTE}")
+        return "\n".join([PLAN_LABEL, *lines] if label else lines)
 
     # --- data ----------------------------------------------------------------------------------
 
@@ -236,7 +281,7 @@ class PromptBuilder:
                     fill(f"modality_{self._key(modality)}", step_s=step, per_row=per_row, **tiers, **extra)
                 )
             elif modality == "hand":
-                texts.append(fill("modality_hand", step_s=step))
+                texts.append(fill("modality_hand", step_s=step, still_px=f"{STILL_PX:g}"))
             else:
                 texts.append(fill("modality_image"))
         if self.config.hints and {"force", "hand"} & set(modalities):
@@ -267,9 +312,9 @@ class PromptBuilder:
 
     def _example_answer(self, answer: Answer) -> str:
         if answer == "direct":
-            return render_plan(self.example_plan)
+            return self.example_plan_text()
         stages = self._example_stages(chained=answer == "chained")
-        return render_sections({**stages, "final": self.example_plan.to_text()})
+        return render_sections({**stages, "final": self.example_plan_text(label=False)})
 
     def _plan_instruction(self) -> str:
         return fill("instruction_plan", plan_format=fill("instruction_plan_format"))
@@ -278,9 +323,7 @@ class PromptBuilder:
         if answer == "direct":
             return self._plan_instruction()
         lines = [
-            fill(
-                "section_line", heading=STAGE_HEADINGS[modality], instruction=fill(f"instruction_{modality}")
-            )
+            fill("section_line", heading=STAGE_HEADINGS[modality], instruction=stage_instruction(modality))
             for modality in self.modalities
         ]
         lines.append(fill("section_line", heading=STAGE_HEADINGS["final"], instruction=fill("section_plan")))
@@ -303,6 +346,8 @@ def skills_text() -> str:
     return fill(
         "skills",
         example_step=_EXAMPLE_STEP.to_text(),
+        unmeasured=f"{UNMEASURED_FORCE:g}",
+        bracing=f"{BRACING_FORCE:g}",
         arm_meaning=SKILLS[0].params[0].meaning,
         light_below=f"{LIGHT_BELOW * 100:g}",
         firm_from=f"{FIRM_FROM * 100:g}",
@@ -310,6 +355,12 @@ def skills_text() -> str:
         motion_directions=", ".join(f"'{d}'" for d in MOTION_DIRECTIONS),
         skill_lines="\n".join(lines),
     )
+
+
+def stage_instruction(modality: Modality) -> str:
+    """The instruction of a stage (the force stage's names the tiers of :mod:`chain_of_modality.tiers`)."""
+    tiers = ", ".join(TIERS[:-1]) + " or " + TIERS[-1]
+    return fill(f"instruction_{modality}", **({"tiers": tiers} if modality == "force" else {}))
 
 
 def frame_parts(material: Material) -> tuple[Part, ...]:
