@@ -230,17 +230,11 @@ CODEGEN = Path(__file__).parent / "data" / "codegen"
 CODEGEN_TRUTH = json.loads((CODEGEN / "truth.json").read_text())["cases"]
 
 
-def _codegen_case(name: str):
-    rule = CODEGEN_TRUTH[name].get("refused_now")
-    reason = f"the validator's rule {rule!r} still refuses this form"
-    return pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason) if rule else ())
-
-
 def test_every_codegen_reply_has_its_truth():
     assert {path.stem for path in CODEGEN.glob("*.md")} == set(CODEGEN_TRUTH)
 
 
-@pytest.mark.parametrize("name", [_codegen_case(name) for name in sorted(CODEGEN_TRUTH)])
+@pytest.mark.parametrize("name", sorted(CODEGEN_TRUTH))
 def test_codegen_reply_is_accepted(name):
     source = checked_program((CODEGEN / f"{name}.md").read_text())
     assert "skills" in source and "def Grasp" not in source  # the program, not an API recap
@@ -250,7 +244,5 @@ def test_the_accepted_codegen_replies_open_the_bottle_in_the_simulator():
     task = get_task("open_bottle")
     variation = robot_task(task).reference()
     for name, case in sorted(CODEGEN_TRUTH.items()):
-        if "refused_now" in case:
-            continue
         result = run_trial(checked_program((CODEGEN / f"{name}.md").read_text()), task, variation)
         assert (name, result.success, result.calls) == (name, True, case["calls"]), result.detail
