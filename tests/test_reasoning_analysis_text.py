@@ -103,6 +103,17 @@ def test_sections_read_back_as_they_were_written():
     )
     assert split_sections(written) == {"force": "two", "hand": "right", "image": "cap"}
     assert split_sections("no headings at all") == {}
+    stepped = (
+        "**Step 1: Force Analysis**\ntwo\n**Step 2 - Hand-motion analysis**\nright\n"
+        "### Stage 3. Visual Analysis\ncap\n**Step 4: Final Plan**\nRelease(arm='right')\n"
+    )
+    assert split_sections(stepped) == {
+        "force": "two",
+        "hand": "right",
+        "image": "cap",
+        "final": "Release(arm='right')",
+    }
+    assert split_sections("Step 1: pick the cap analysis\nx") == {}  # a step that names no stage
     assert list(STAGE_HEADINGS) == ["force", "hand", "image", "final"]
 
 

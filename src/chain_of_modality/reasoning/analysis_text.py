@@ -42,15 +42,16 @@ STAGE_HEADINGS: dict[str, str] = {
 PLAN_LABEL = "Final plan:"
 """The line that starts the plan in an answer that is only the plan."""
 
-# A heading line of a one-request answer: markdown heading, bold, numbering, a colon all optional;
-# "Hand pose analysis" and "Images analysis" count too.
+# A heading line of a one-request answer: markdown heading, bold, numbering ("2.", "Step 2:"), a colon all
+# optional; "Hand pose analysis", "Hand-motion analysis", "Images analysis" and "Visual analysis" count too.
 _HEADING = re.compile(
     r"^[ \t]*(?:#{1,6}[ \t]*)?(?:\*\*|__)?[ \t]*(?:\d+[.)][ \t]*)?"
-    r"(?P<name>force|hand(?:[ \t]+pose)?|images?|final)[ \t]+(?:analysis|plan)"
+    r"(?:(?:step|stage|part)[ \t]*\d+[ \t]*[:.)\-\u2013\u2014][ \t]*)?"
+    r"(?P<name>force|hand(?:[ \t-]+(?:pose|motion))?|images?|visual|final)[ \t]+(?:analysis|plan)"
     r"[ \t]*:?[ \t]*(?:\*\*|__)?[ \t]*:?[ \t]*$",
     re.IGNORECASE | re.MULTILINE,
 )
-_HEADING_STAGES = {"force": "force", "hand": "hand", "image": "image", "final": "final"}
+_HEADING_STAGES = {"force": "force", "hand": "hand", "image": "image", "visual": "image", "final": "final"}
 _TIME_DECIMALS = 2
 # What the fingertips show for each action (hand stage), and the verb the image stage uses.
 _HAND_EVIDENCE: dict[str, str] = {
@@ -249,7 +250,8 @@ def split_sections(answer: str) -> dict[str, str]:
     """The sections of a one-request answer by stage, read back from their heading lines.
 
     The inverse of :func:`render_sections`, tolerant of the forms models write headings in
-    (``## Force analysis``, ``**Force analysis:**``, ``1. Hand pose analysis``, ``Final plan:``).
+    (``## Force analysis``, ``**Force analysis:**``, ``1. Hand pose analysis``, ``**Step 2: Hand-motion
+    analysis**``, ``Visual analysis``, ``Final plan:``).
 
     Returns:
         Stage -> the text under its heading (stripped), for the headings found; a heading that
@@ -258,7 +260,7 @@ def split_sections(answer: str) -> dict[str, str]:
     matches = list(_HEADING.finditer(answer))
     sections = {}
     for index, match in enumerate(matches):
-        name = match.group("name").lower().split()[0].rstrip("s")
+        name = re.split(r"[ \t-]", match.group("name").lower())[0].rstrip("s")
         end = matches[index + 1].start() if index + 1 < len(matches) else len(answer)
         sections[_HEADING_STAGES[name]] = answer[match.end() : end].strip()
     return sections
