@@ -217,8 +217,7 @@ class _FrameHands:
         row = cls.unseen()
         detections = [
             HandDetection(
-                palm=landmarks[list(_PALM)].mean(axis=0),
-                size=float(np.linalg.norm(landmarks[_MIDDLE_KNUCKLE] - landmarks[_WRIST])),
+                *_palm_and_size(landmarks),
                 # Unmirrored camera: MediaPipe's "Left" is the person's right hand (see the module doc).
                 right_probability=score if (label == "Left") != mirrored else 1.0 - score,
             )
@@ -278,7 +277,28 @@ class _Hands:
             pixels = np.array([(p.x * width, p.y * height) for p in landmarks.landmark])
             best = handedness.classification[0]
             hands.append((pixels, float(best.score), best.label))
-        return hands
+        return _distinct_hands(hands)
+
+
+def _distinct_hands(hands: list[tuple[np.ndarray, float, str]]) -> list[tuple[np.ndarray, float, str]]:
+    """At most two hands, most confident first, a hand found twice kept once.
+
+    In video mode the graph sometimes reports a tracked hand and a fresh detection of the same
+    hand side by side, three hands in all despite ``max_num_hands=2``: a hand whose palm lies
+    within half a hand size of a more confident one is that one again.
+    """
+    kept: list[tuple[np.ndarray, float, str]] = []
+    for hand in sorted(hands, key=lambda hand: -hand[1]):
+        palm, size = _palm_and_size(hand[0])
+        if all(np.linalg.norm(palm - _palm_and_size(other[0])[0]) > 0.5 * size for other in kept):
+            kept.append(hand)
+    return kept[: len(HANDS)]
+
+
+def _palm_and_size(landmarks: np.ndarray) -> tuple[np.ndarray, float]:
+    """Palm centre [px] (wrist and finger knuckles) and hand size [px] (wrist to middle knuckle)."""
+    size = float(np.linalg.norm(landmarks[_MIDDLE_KNUCKLE] - landmarks[_WRIST]))
+    return landmarks[list(_PALM)].mean(axis=0), size
 
 
 @contextlib.contextmanager

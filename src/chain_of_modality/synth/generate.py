@@ -2,8 +2,14 @@
 
 One seed fixes everything: the task variation, the person and camera, the performance, the sensor
 noise. The demo folder has what a real recording has (video with its sound, EMG or audio, hand
-tracks) plus what only a synthetic one can have: object masks, the ground-truth ``plan.json`` and
-the provenance ``synth.json`` (neither is ever read by a reasoning stage).
+tracks) plus what only a synthetic one can have: object masks, the ground-truth ``plan.json``, the
+provenance ``synth.json`` and the renderer's true fingertips ``hands_true.json`` (none of them is
+ever read by a reasoning stage).
+
+``hands.json`` is what ``com hands`` writes for the demo's video: MediaPipe Hands runs on the
+encoded video, as it would on a user's recording. ``tracks="simulated"`` swaps in the fast
+tracker-like noise of :mod:`~chain_of_modality.synth.tracks` (its ``source`` says so), for tests
+that are not about tracking.
 """
 
 from __future__ import annotations
@@ -21,9 +27,12 @@ from chain_of_modality.demo.emg import EmgRecording
 from chain_of_modality.demo.folder import DemoParts, save_demo
 from chain_of_modality.demo.manifest import CameraIntrinsics
 from chain_of_modality.errors import ChainOfModalityError, DemoFormatError
+from chain_of_modality.hands.mediapipe_tracker import track_path
+from chain_of_modality.hands.tracks import HandTracks, save_hands_json
 from chain_of_modality.jsonfile import STRICT, load_json
 from chain_of_modality.media.audio import AudioRecording
 from chain_of_modality.media.files import file_label
+from chain_of_modality.media.video import write_video
 from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.signals.force import emg_full_scale
 from chain_of_modality.sim.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
@@ -43,6 +52,10 @@ _CALIBRATION_REST_S = 2.0
 # Independent random streams per concern, so that e.g. a new sensor model does not change the scene.
 _STREAMS = ("variation", "look", "performance", "tracker", "emg", "audio")
 _SYNTH_FIX = "regenerate the demo with `com synth`"
+TRACKERS = ("mediapipe", "simulated")
+"""What makes a synthetic demo's ``hands.json``: MediaPipe on its video, or the simulated tracker."""
+HANDS_TRUE_FILE = "hands_true.json"
+"""The renderer's true fingertips in a synthetic demo (for measuring trackers; never read by reasoning)."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +69,8 @@ class SynthOptions:
         duration_scale: slow the person down (> 1) or speed them up (< 1).
         size: (width, height) [px].
         overrides: task variation values to fix (``twists=3``, ``beat="LSSL"``, ...).
+        tracks: ``mediapipe`` (``hands.json`` is MediaPipe's tracks of the video, as ``com hands``
+            writes them) or ``simulated`` (the renderer's tips with tracker-like noise; fast).
     """
 
     fps: float = 30.0
@@ -64,9 +79,12 @@ class SynthOptions:
     duration_scale: float = 1.0
     size: tuple[int, int] = _SIZE
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    tracks: Literal["mediapipe", "simulated"] = "mediapipe"
 
     def __post_init__(self) -> None:
         noise_scale(self.noise)  # raises for an unknown level, naming the valid ones
+        if self.tracks not in TRACKERS:
+            raise ChainOfModalityError(f"tracks must be 'mediapipe' or 'simulated', not {self.tracks!r}")
         if self.fps not in FPS_CHOICES:
             raise ChainOfModalityError(f"fps must be 30 or 60, not {self.fps:g}")
         if not 0.5 <= self.duration_scale <= 3.0:
@@ -91,6 +109,7 @@ class SynthRecord(BaseModel):
         overrides: the variation values the user fixed.
         variation: the task's variation (``Task.variation_from_json`` rebuilds it).
         look: the person and the camera.
+        tracks: what made ``hands.json`` (demos from before the option were all simulated).
     """
 
     model_config = STRICT
@@ -105,6 +124,7 @@ class SynthRecord(BaseModel):
     overrides: dict[str, Any]
     variation: dict[str, Any]
     look: Look
+    tracks: Literal["mediapipe", "simulated"] = "simulated"
 
 
 def load_synth(path: str | Path) -> SynthRecord:
@@ -125,6 +145,7 @@ def generate_demo(
     seed: int,
     options: SynthOptions = SynthOptions(),
     progress: Callable[[int, int], None] | None = None,
+    tracking_progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Generate one synthetic demo folder at ``path`` (replacing a previous one atomically).
 
@@ -134,6 +155,8 @@ def generate_demo(
         seed: fixes every random choice; equal seeds and options give equal demos.
         options: frame rate, noise, force sensor, tempo, variation overrides.
         progress: called as ``progress(frames_rendered, n_frames)``.
+        tracking_progress: called as ``tracking_progress(frames_tracked, n_frames)`` while
+            MediaPipe tracks the video.
 
     Returns:
         The demo folder.
@@ -171,7 +194,10 @@ def generate_demo(
             rgb[frame.index], labels[frame.index] = frame.rgb, frame.labels
             if progress is not None:
                 progress(frame.index + 1, rendering.n_frames)
-        hands = rendering.hand_tracks(options.noise, streams["tracker"])
+        if options.tracks == "simulated":
+            hands = rendering.hand_tracks(options.noise, streams["tracker"])
+        else:
+            hands = _mediapipe_tracks(Path(spool) / "tracked.mp4", _rows(rgb), options.fps, tracking_progress)
         k = rendering.intrinsics
         parts = DemoParts(
             frames=_rows(rgb),
@@ -199,9 +225,25 @@ def generate_demo(
                 "overrides": dict(options.overrides),
                 "variation": variation.to_json(),
                 "look": look.to_json(),
+                "tracks": options.tracks,
             },
         )
-        return save_demo(parts, path)
+        save_demo(parts, path)
+        save_hands_json(rendering.true_tracks(), Path(path) / HANDS_TRUE_FILE)
+        return Path(path)
+
+
+def _mediapipe_tracks(
+    video: Path, frames: Iterator[np.ndarray], fps: float, progress: Callable[[int, int], None] | None
+) -> HandTracks:
+    """MediaPipe's tracks of the frames as ``com hands`` gets them: from the encoded H.264 video.
+
+    The frames are encoded as :func:`save_demo` encodes them (the encoder is deterministic, so the
+    demo's ``video.mp4`` decodes to the same images) and tracked with default settings.
+    """
+    n_frames = write_video(video, frames, fps)
+    report = None if progress is None else (lambda done: progress(done, n_frames))
+    return track_path(video, progress=report)
 
 
 @dataclass(frozen=True, eq=False)

@@ -28,7 +28,7 @@ from chain_of_modality.synth.animate import Animation
 from chain_of_modality.synth.camera import CAMERA_NAME, Intrinsics, add_camera, camera_intrinsics, project
 from chain_of_modality.synth.look import Look, default_look
 from chain_of_modality.synth.shadows import SHADOW_GROUP, BlobShadows, add_blob_shadows
-from chain_of_modality.synth.tracks import simulate_tracker
+from chain_of_modality.synth.tracks import simulate_tracker, true_tracks
 from chain_of_modality.tasks.base import VariationError
 
 if TYPE_CHECKING:
@@ -94,7 +94,7 @@ class DemoRendering:
     """A performance ready to render, frame by frame.
 
     Use as a context manager (it holds an OpenGL context), iterate :meth:`frames` once, then read
-    :meth:`fingertips` or :meth:`hand_tracks`; the frames are not kept.
+    :meth:`fingertips`, :meth:`hand_tracks` or :meth:`true_tracks`; the frames are not kept.
 
     Args:
         task: the task.
@@ -237,6 +237,11 @@ class DemoRendering:
         """Tracker-like fingertip tracks of the rendered frames (see :func:`simulate_tracker`)."""
         pixels, occluded, hand_size = self.fingertips()
         return simulate_tracker(pixels, occluded, hand_size, self.fps, (self.width, self.height), noise, rng)
+
+    def true_tracks(self) -> HandTracks:
+        """The renderer's true fingertips as tracks (see :func:`true_tracks`): what a tracker should find."""
+        pixels, occluded, hand_size = self.fingertips()
+        return true_tracks(pixels, occluded, hand_size, self.fps, (self.width, self.height))
 
     def _record_tips(self, frame: int, labels: np.ndarray) -> None:
         for h in range(len(ARMS)):

@@ -22,6 +22,9 @@ from chain_of_modality.synth.emg import noise_scale
 TRACKER_SOURCE = "synthetic-tracker"
 """``source`` of simulated tracks in ``hands.json``."""
 
+TRUTH_SOURCE = "renderer-truth"
+"""``source`` of the renderer's true fingertips (a synthetic demo's ``hands_true.json``)."""
+
 _REFERENCE_WIDTH = 640  # [px] pixel noise figures are for this width and scale with the image
 _WHITE_PX = 1.0  # per-frame jitter of each coordinate [px]
 _HAND_DRIFT_PX = 1.5  # slow error shared by a hand's tips [px]
@@ -95,6 +98,46 @@ def simulate_tracker(
         width=width,
         height=height,
         source=TRACKER_SOURCE,
+        times=np.arange(n) / fps,
+        points=points,
+        confidence=confidence,
+        interpolated=np.zeros((n, 2), dtype=bool),
+        hand_size=sizes,
+    )
+
+
+def true_tracks(
+    pixels: np.ndarray, occluded: np.ndarray, hand_size: np.ndarray, fps: float, size: tuple[int, int]
+) -> HandTracks:
+    """The true fingertips as tracks, the reference a real tracker is measured against.
+
+    Args:
+        pixels: (n, 2 hands, 2 tips, 2) true tip pixels [px], as for :func:`simulate_tracker`.
+        occluded: (n, 2, 2) bool, a tip hidden behind another object.
+        hand_size: (n, 2) true wrist to middle-knuckle distance [px].
+        fps: frame rate [Hz].
+        size: (width, height) [px].
+
+    Returns:
+        Tracks with ``source`` ``TRUTH_SOURCE``: a hand is there where both its tips are inside
+        the image; its ``confidence`` is the share of its tips not hidden behind an object
+        (1, 0.5 or 0), so a hand hidden whole is still told apart from one out of the image.
+    """
+    width, height = size
+    points = np.array(pixels, dtype=float)
+    inside = np.isfinite(points).all(axis=-1) & (points[..., 0] >= 0) & (points[..., 0] < width)
+    inside = (inside & (points[..., 1] >= 0) & (points[..., 1] < height)).all(axis=-1)
+    confidence = 1.0 - np.asarray(occluded, dtype=float).mean(axis=-1)
+    sizes = np.asarray(hand_size, dtype=float).copy()
+    points[~inside] = np.nan
+    confidence[~inside] = np.nan
+    sizes[~inside] = np.nan
+    n = len(points)
+    return HandTracks(
+        fps=fps,
+        width=width,
+        height=height,
+        source=TRUTH_SOURCE,
         times=np.arange(n) / fps,
         points=points,
         confidence=confidence,
