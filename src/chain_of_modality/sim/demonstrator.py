@@ -60,16 +60,20 @@ _SLEEVE_COLOURS = (
 )
 _HAIR_COLOURS = ((0.08, 0.06, 0.05), (0.25, 0.16, 0.09), (0.45, 0.3, 0.15), (0.7, 0.58, 0.38))
 _ARMBAND_RGBA = (0.05, 0.05, 0.06, 1.0)
+_SKIN = "skin"  # material name
 
-# Fingers: name, knuckle (x, y) in the hand frame of a right hand [m], segment lengths [m], radius [m].
+# Fingers: name, knuckle (x, y) in the hand frame of a right hand [m], phalanx lengths [m], radius [m].
+# Three phalanges with the adult proportions (about 1 : 0.62 : 0.45), so a hand tracker sees the
+# knuckle, middle and end joints it expects.
 _FINGERS = (
-    ("index", (0.090, 0.026), (0.043, 0.040), 0.0088),
-    ("middle", (0.093, 0.008), (0.047, 0.044), 0.0092),
-    ("ring", (0.090, -0.010), (0.044, 0.040), 0.0086),
-    ("little", (0.082, -0.027), (0.035, 0.032), 0.0076),
+    ("index", (0.090, 0.026), (0.042, 0.025, 0.020), 0.0088),
+    ("middle", (0.093, 0.008), (0.046, 0.029, 0.021), 0.0092),
+    ("ring", (0.090, -0.010), (0.043, 0.027, 0.020), 0.0086),
+    ("little", (0.082, -0.027), (0.034, 0.020, 0.018), 0.0076),
 )
-_FINGER_REST = (0.18, 0.2)  # flexion [rad] of the two segments of an open, relaxed hand
-_FINGER_FLEX = (1.15, 1.3)  # added flexion [rad] at closure 1
+_PHALANX_TAPER = (1.0, 0.93, 0.86)  # radius of each phalanx relative to the finger's
+_FINGER_REST = (0.14, 0.16, 0.08)  # flexion [rad] of the three joints of an open, relaxed hand
+_FINGER_FLEX = (0.95, 1.15, 0.6)  # added flexion [rad] at closure 1
 _FINGER_CURVE = 0.6  # flexion grows as closure ** this: fingers curl early, wrapping round objects
 _THUMB_BASE = (0.022, 0.024, -0.012)  # CMC joint in the hand frame of a right hand [m]
 _THUMB_DIRECTION = (0.62, 0.70, -0.35)  # thumb metacarpal direction of an open right hand
@@ -86,7 +90,9 @@ _MAX_STRETCH = 0.97  # share of the arm's length a person reaches before leaning
 # Per finger joint (order of finger_joint_names): angle [rad] at closure 0 and its increase at closure 1.
 _JOINT_REST = np.array([*_FINGER_REST * len(_FINGERS), _THUMB_OPPOSITION[0], *(r for r, _ in _THUMB_FLEX)])
 _JOINT_FLEX = np.array([*_FINGER_FLEX * len(_FINGERS), _THUMB_OPPOSITION[1], *(f for _, f in _THUMB_FLEX)])
-_JOINT_CURVE = np.array([_FINGER_CURVE] * (2 * len(_FINGERS)) + [_THUMB_CURVE] * 3)
+_JOINT_CURVE = np.array([_FINGER_CURVE] * (len(_FINGER_REST) * len(_FINGERS)) + [_THUMB_CURVE] * 3)
+_SKIN_SPECULAR = 0.12  # skin is matt: little of the plastic highlight of MuJoCo's default material
+_SKIN_SHININESS = 0.15
 
 
 @dataclass(frozen=True)
@@ -139,6 +145,7 @@ def add_demonstrator(spec: mujoco.MjSpec, person: Demonstrator, armband: str | N
         armband: arm wearing the EMG armband (drawn on its forearm), or None.
     """
     skin = [*person.skin, 1.0]
+    _add_skin(spec, skin)
     _add_torso(spec, person)
     for side in ARMS:
         _add_arm(spec, side, person, skin, armband == side)
@@ -153,7 +160,7 @@ def finger_angles(closure: np.ndarray | float) -> np.ndarray:
 
 def finger_joint_names(side: str) -> tuple[str, ...]:
     """Names of one hand's finger joints, in the order of :func:`finger_angles`."""
-    names = [f"{side}_{finger}_{k}" for finger, *_ in _FINGERS for k in (1, 2)]
+    names = [f"{side}_{finger}_{k}" for finger, *_ in _FINGERS for k in range(1, len(_FINGER_REST) + 1)]
     names += [f"{side}_thumb_{k}" for k in (0, 1, 2)]
     return tuple(names)
 
@@ -172,6 +179,7 @@ class HandKinematics:
 
     def __init__(self, hand_scale: float) -> None:
         spec = mujoco.MjSpec()
+        _add_skin(spec, [1, 1, 1, 1])
         _add_hand(spec.worldbody, "right", hand_scale, [1, 1, 1, 1], mocap=False)
         model = spec.compile()
         data = mujoco.MjData(model)
@@ -185,7 +193,7 @@ class HandKinematics:
             for j, site in enumerate(sites):
                 table[i, j] = data.site(site).xpos
         self._thumb, self._middle, self._palm, self._knuckle = (table[:, j] for j in range(len(sites)))
-        self.pad = hand_scale * (_THUMB_SEGMENTS[2][1] + _FINGERS[1][3] * 0.92)
+        self.pad = hand_scale * (_THUMB_SEGMENTS[2][1] + _FINGERS[1][3] * _PHALANX_TAPER[-1])
         gap = np.linalg.norm(self._thumb - self._middle, axis=1) - self.pad
         # The gap shrinks as the hand closes; keep the monotonic part for the inverse map.
         last = int(np.argmin(gap))
@@ -320,7 +328,7 @@ def _add_torso(spec: mujoco.MjSpec, person: Demonstrator) -> None:
         fromto=[-SHOULDER_HALF_WIDTH, 0, 0, SHOULDER_HALF_WIDTH, 0, 0],
         size=[0.055, 0, 0],
     )
-    _visual_geom(
+    _skin_geom(
         body,
         "person_neck",
         mujoco.mjtGeom.mjGEOM_CAPSULE,
@@ -352,7 +360,7 @@ def _add_arm(spec: mujoco.MjSpec, side: str, person: Demonstrator, skin: list[fl
     )
     forearm = spec.worldbody.add_body(name=f"{side}_forearm", mocap=True)
     length = FOREARM_LENGTH * scale
-    _visual_geom(
+    _skin_geom(
         forearm,
         f"{side}_forearm_wrist",
         capsule,
@@ -360,7 +368,7 @@ def _add_arm(spec: mujoco.MjSpec, side: str, person: Demonstrator, skin: list[fl
         fromto=[-0.55 * length, 0, 0, -0.012, 0, 0],
         size=[_FOREARM_RADII[0] * scale, 0, 0],
     )
-    _visual_geom(
+    _skin_geom(
         forearm,
         f"{side}_forearm_elbow",
         capsule,
@@ -383,7 +391,7 @@ def _add_hand(parent: mujoco.MjsBody, side: str, scale: float, skin: list[float]
     ys = mirror(side)
     capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
     hand = parent.add_body(name=f"{side}_hand", mocap=mocap)
-    _visual_geom(
+    _skin_geom(
         hand,
         f"{side}_palm",
         mujoco.mjtGeom.mjGEOM_ELLIPSOID,
@@ -400,10 +408,10 @@ def _add_hand(parent: mujoco.MjsBody, side: str, scale: float, skin: list[float]
         if finger == "middle":
             hand.add_site(name=f"{side}_middle_knuckle", pos=pos, size=[0.004, 0, 0])
         for k, length in enumerate(lengths, 1):
-            r = radius * scale * (1.0 if k == 1 else 0.92)
+            r = radius * scale * _PHALANX_TAPER[k - 1]
             body = body.add_body(name=f"{side}_{finger}_{k}", pos=pos)
             body.add_joint(name=f"{side}_{finger}_{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
-            _visual_geom(
+            _skin_geom(
                 body,
                 f"{side}_{finger}_{k}",
                 capsule,
@@ -436,7 +444,7 @@ def _add_thumb(hand: mujoco.MjsBody, side: str, scale: float, skin: list[float])
         body = body.add_body(name=f"{side}_thumb_segment_{k}", pos=pos, quat=quat if k == 0 else [1, 0, 0, 0])
         if k:
             body.add_joint(name=f"{side}_thumb_{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
-        _visual_geom(
+        _skin_geom(
             body,
             f"{side}_thumb_{k}",
             mujoco.mjtGeom.mjGEOM_CAPSULE,
@@ -448,8 +456,20 @@ def _add_thumb(hand: mujoco.MjsBody, side: str, scale: float, skin: list[float])
     body.add_site(name=f"{side}_thumb_tip", pos=pos, size=[0.004, 0, 0])
 
 
+def _add_skin(spec: mujoco.MjSpec, skin: Sequence[float]) -> None:
+    """The matt ``skin`` material that every skin-coloured geom uses."""
+    spec.add_material(name=_SKIN, rgba=list(skin), specular=_SKIN_SPECULAR, shininess=_SKIN_SHININESS)
+
+
 def _visual_geom(
     parent: mujoco.MjsBody, name: str, kind: mujoco.mjtGeom, rgba: Sequence[float], **shape: Any
 ) -> None:
     """Add a geom that is seen but collides with nothing (contype and conaffinity 0)."""
     parent.add_geom(name=name, type=kind, rgba=rgba, contype=0, conaffinity=0, **shape)
+
+
+def _skin_geom(
+    parent: mujoco.MjsBody, name: str, kind: mujoco.mjtGeom, skin: Sequence[float], **shape: Any
+) -> None:
+    """A visual geom of skin: the matt skin material (see :func:`_add_skin`) in the person's colour."""
+    _visual_geom(parent, name, kind, skin, material=_SKIN, **shape)

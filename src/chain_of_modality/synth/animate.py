@@ -125,6 +125,23 @@ class HandTrack:
         return states.wrist + np.einsum("nij,nj->ni", states.rotation, grip), states.rotation
 
 
+def hand_points(performance: Performance, person: Demonstrator, times: np.ndarray) -> np.ndarray:
+    """(n, 2 hands, 4, 3) wrist, palm, grip point and middle fingertip of both hands at ``times`` [m].
+
+    Where the hands go during a performance, for framing the camera before anything is rendered
+    (the same keyframes and tremor as :class:`Animation`).
+    """
+    rng = np.random.default_rng(performance.tremor_seed)
+    kinematics = hand_kinematics(person.hand_scale)
+    points = []
+    for side in ARMS:
+        states = HandTrack(performance.hands[side], side, kinematics, rng).states(times)
+        anchors = [kinematics.anchor(a, states.closure, side) for a in ("palm", "grip", "middle_tip")]
+        local = np.stack([np.zeros_like(anchors[0]), *anchors], axis=1)
+        points.append(states.wrist[:, None] + np.einsum("nij,nkj->nki", states.rotation, local))
+    return np.stack(points, axis=1)
+
+
 class Animation:
     """The state of the scene at every frame of a performance.
 

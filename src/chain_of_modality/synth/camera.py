@@ -8,6 +8,7 @@ and y down (the convention of ``hands.json``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -27,6 +28,11 @@ _PLACEMENTS = {
     "chest": ((0.0, 0.17, 0.35), (0.0, 0.46, 0.06), 68.0, 0.02, 0.03, 3.0),
     "tripod": ((0.72, -0.05, 0.78), (0.0, 0.5, 0.04), 44.0, 0.05, 0.04, 3.0),
 }
+_FRAME_MARGIN = 0.15  # share of the half field of view left around the hands: a hand is bigger than its anchors
+_MAX_FOVY = 80.0  # [deg] the widest a framed camera opens (a wide-angle action camera's)
+_STEP_UP = 0.02  # [m] how far a framed camera rises at a time
+_MAX_STEPS_UP = 10  # a chest camera stays below the chin (the chest and head are behind it)
+_MIN_DEPTH = 0.05  # [m] points closer to the camera plane than this are not framed
 
 
 @dataclass(frozen=True)
@@ -118,6 +124,65 @@ def nominal_camera(viewpoint: Viewpoint) -> CameraPose:
     """The camera placement of a viewpoint without jitter (a tripod on the person's right)."""
     position, target, fovy, *_ = _PLACEMENTS[viewpoint]
     return CameraPose(viewpoint=viewpoint, position=position, target=target, fovy=fovy)
+
+
+def framed_camera(
+    pose: CameraPose, points: np.ndarray, aspect: float, margin: float = _FRAME_MARGIN
+) -> CameraPose:
+    """The camera turned, widened and stepped back, if need be, so that every point is in the image.
+
+    A person framing a recording keeps their hands in the picture. A camera that would cut a
+    hand off turns towards the middle of the points and opens its field of view, up to
+    ``_MAX_FOVY``; if that is not enough it also rises (a chest camera worn higher, a tripod
+    raised) in 2 cm steps until the points fit. A camera that sees every point already is
+    unchanged.
+
+    Args:
+        pose: the camera as drawn.
+        points: (..., 3) world points to keep in view [m] (the hands over the performance).
+        aspect: image width / height.
+        margin: share of the half field of view kept free around the points.
+    """
+    points = np.reshape(np.asarray(points, dtype=float), (-1, 3))
+    points = points[np.isfinite(points).all(axis=1)]
+    if _needed_tan(pose, points, aspect) * (1 + margin) <= math.tan(math.radians(pose.fovy) / 2):
+        return pose
+    widest = max(pose.fovy, _MAX_FOVY)
+    for step in range(_MAX_STEPS_UP + 1):
+        position = tuple(round(float(v), 4) for v in np.add(pose.position, (0, 0, _STEP_UP * step)))
+        aimed = _aimed(CameraPose(pose.viewpoint, position, pose.target, pose.fovy), points)
+        fovy = math.degrees(2 * math.atan(_needed_tan(aimed, points, aspect) * (1 + margin)))
+        if fovy <= widest or step == _MAX_STEPS_UP:
+            return dataclasses.replace(aimed, fovy=round(min(max(pose.fovy, fovy), widest), 3))
+    raise AssertionError("unreachable")
+
+
+def _aimed(pose: CameraPose, points: np.ndarray) -> CameraPose:
+    """The camera turned towards the middle of the points' directions (twice: the turn moves them)."""
+    for _ in range(2):
+        rotation = pose.rotation()
+        local = (points - np.array(pose.position)) @ rotation
+        depth = -local[:, 2]
+        ahead = depth > _MIN_DEPTH
+        slopes = local[ahead, :2] / depth[ahead, None]
+        centre = (slopes.min(axis=0) + slopes.max(axis=0)) / 2
+        direction = rotation @ np.array([centre[0], centre[1], -1.0])
+        reach = float(np.linalg.norm(np.subtract(pose.target, pose.position)))
+        target = np.array(pose.position) + reach * direction / np.linalg.norm(direction)
+        pose = dataclasses.replace(pose, target=tuple(round(float(v), 4) for v in target))
+    return pose
+
+
+def _needed_tan(pose: CameraPose, points: np.ndarray, aspect: float) -> float:
+    """tan(fovy / 2) that just fits the points ahead of the camera."""
+    local = (points - np.array(pose.position)) @ pose.rotation()
+    depth = -local[:, 2]
+    ahead = depth > _MIN_DEPTH
+    if not ahead.any():
+        return 0.0
+    x = np.abs(local[ahead, 0] / depth[ahead]) / aspect
+    y = np.abs(local[ahead, 1] / depth[ahead])
+    return float(max(x.max(), y.max()))
 
 
 def add_camera(spec: mujoco.MjSpec, pose: CameraPose) -> None:

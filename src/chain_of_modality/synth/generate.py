@@ -14,6 +14,7 @@ that are not about tracking.
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -39,8 +40,10 @@ from chain_of_modality.sim.performance import FORCE_RATE, REST_EFFORT, Performan
 from chain_of_modality.synth import GENERATOR_VERSION
 from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
 from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
+from chain_of_modality.synth.animate import hand_points
+from chain_of_modality.synth.camera import framed_camera
 from chain_of_modality.synth.look import Look, sample_look
-from chain_of_modality.synth.render import render_performance
+from chain_of_modality.synth.render import frame_times, render_performance
 from chain_of_modality.tasks import get_task
 
 NOISE_LEVELS = ("low", "medium", "high")
@@ -173,6 +176,9 @@ def generate_demo(
     if options.duration_scale != 1.0:
         performance = time_scaled(performance, options.duration_scale)
     force_modality = options.force_modality or task.force_modality
+    width, height = options.size
+    hands = hand_points(performance, look.person, frame_times(performance.duration, options.fps))
+    look = dataclasses.replace(look, camera=framed_camera(look.camera, hands, width / height))
 
     sensors = sense(performance, streams["emg"], streams["audio"], options.noise)
     audio = AudioRecording(sensors.audio, float(AUDIO_RATE), "synthetic microphone")
@@ -183,7 +189,6 @@ def generate_demo(
         render_performance(task, variation, performance, options.fps, options.size, look=look) as rendering,
         tempfile.TemporaryDirectory(prefix="com-synth-") as spool,
     ):
-        width, height = options.size
         rgb = np.lib.format.open_memmap(
             Path(spool) / "rgb.npy", mode="w+", dtype=np.uint8, shape=(rendering.n_frames, height, width, 3)
         )

@@ -136,8 +136,8 @@ class DemoRendering:
         self.width, self.height = width, height
         self.look = look
         self.intrinsics: Intrinsics = camera_intrinsics(look.camera.fovy, width, height)
-        n_frames = int(np.floor(performance.duration * fps)) + 1
-        self.times = np.arange(n_frames) / fps
+        self.times = frame_times(performance.duration, fps)
+        n_frames = len(self.times)
         self.animation = Animation(self.model, performance, look.person, self.times)
         self._shadows = BlobShadows(self.model, self.animation, look.person.hand_scale)
         self.names, self._geom_labels = _label_table(self.model, task, variation)
@@ -255,6 +255,11 @@ class DemoRendering:
                 inside = depth[h, t] > 0 and 0 <= x < self.width and 0 <= y < self.height
                 if inside:
                     self._occluded[frame, h, t] = labels[int(y), int(x)] not in self._hand_labels[side]
+
+
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    """(n,) times [s] of the frames of a performance lasting ``duration`` [s]: frame k at k / fps."""
+    return np.arange(int(np.floor(duration * fps)) + 1) / fps
 
 
 def render_performance(
