@@ -37,7 +37,8 @@ def render_demo() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from chain_of_modality.synth.generate import SynthOptions, generate_demo
 
-    options = SynthOptions(size=DEMO_SIZE, duration_scale=DEMO_DURATION_SCALE)
+    # Simulated tracks: the golden prompts must not move with the MediaPipe version.
+    options = SynthOptions(size=DEMO_SIZE, duration_scale=DEMO_DURATION_SCALE, tracks="simulated")
     with tempfile.TemporaryDirectory(prefix="com-golden-") as spool:
         rendered = generate_demo(DEMO_TASK, Path(spool) / "demo", seed=DEMO_SEED, options=options)
         shutil.rmtree(DEMO, ignore_errors=True)

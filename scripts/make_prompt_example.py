@@ -67,7 +67,10 @@ def render(seed: int, folder: Path) -> ExampleDemo:
         "audio",
     ):  # the EMG one first: it fails more often, and the audio one is not needed then
         path = generate_demo(
-            EXAMPLE_TASK, folder / kind, seed=seed, options=SynthOptions(size=SIZE, force_modality=kind)
+            EXAMPLE_TASK,
+            folder / kind,
+            seed=seed,
+            options=SynthOptions(size=SIZE, force_modality=kind, tracks="simulated"),
         )
         demo = demos[kind] = load_demo(path)
         plan = load_plan(path / "plan.json")  # ground truth: this script may read it, reasoning never

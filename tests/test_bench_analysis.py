@@ -27,7 +27,7 @@ from fakes.openai_server import FakeOpenAI
 from fakes.server import Answer
 
 TASK = "open_bottle"
-ARGS = ("bench", "analysis", "--vlm", "builtin", "--n", "1", "--tasks", TASK)
+ARGS = ("bench", "analysis", "--vlm", "builtin", "--n", "1", "--tasks", TASK, "--tracks", "simulated")
 UNITS = 1 + len(MODALITY_SETS)  # the demo, then one analysis a modality set
 PLAN_TEXT = (
     "Grasp(arm='left', object='bottle', force=85)\n"
@@ -39,9 +39,9 @@ PLAN_TEXT = (
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
-    """A small demo of TASK with the bench's seed (0) and noise (medium), to copy into run folders."""
+    """A small demo of TASK with the bench's seed (0), noise (medium), simulated tracks, for run folders."""
     path = tmp_path_factory.mktemp("bench-demo") / demo_folder_name(TASK, 0)
-    options = SynthOptions(size=(160, 120), duration_scale=0.5, overrides={"twists": 1})
+    options = SynthOptions(size=(160, 120), duration_scale=0.5, overrides={"twists": 1}, tracks="simulated")
     return generate_demo(TASK, path, seed=0, options=options)
 
 
@@ -190,6 +190,7 @@ def test_a_model_run_resumed_asks_the_model_nothing_again(tmp_path, demo):
             repeats=1,
             vlm="openai:gpt-4o",
             base_url=fake.base_url,
+            tracks="simulated",
             cache_path=str(tmp_path / "cache.sqlite"),
         )
         fake.script(
@@ -233,6 +234,7 @@ def test_a_plan_the_model_never_writes_scores_zero_and_keeps_the_error(tmp_path,
             repeats=1,
             vlm="openai:gpt-4o",
             base_url=fake.base_url,
+            tracks="simulated",
         )
         fake.script(*[Answer("The person opens a bottle.")] * 3)  # the request and two re-asks: no plan
         (row, average) = run_bench(bench, run, InProcess())

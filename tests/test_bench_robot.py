@@ -20,9 +20,9 @@ def run(tmp_path_factory):
     """A finished run of 2 trials a program on ALOHA, its demo generated small beforehand."""
     root = tmp_path_factory.mktemp("robot-bench")
     demo = root / "demos" / demo_folder_name(TASK, 0)
-    options = SynthOptions(size=(160, 120), duration_scale=0.6, overrides={"cubes": 2})
+    options = SynthOptions(size=(160, 120), duration_scale=0.6, overrides={"cubes": 2}, tracks="simulated")
     generate_demo(TASK, demo, seed=0, options=options)
-    bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=2)
+    bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=2, tracks="simulated")
     with InProcess() as executor:
         rows = run_bench(bench, root, executor)
     return root, bench, rows
@@ -54,7 +54,9 @@ def test_a_rerun_resumes_without_running_anything_again(run):
 def test_a_rerun_with_other_fixed_options_is_refused(run):
     root, _, _ = run
     with pytest.raises(BenchError), InProcess() as executor:
-        run_bench(RobotBench(tasks=(TASK,), robots=("aloha",), trials=2, seed=5), root, executor)
+        run_bench(
+            RobotBench(tasks=(TASK,), robots=("aloha",), trials=2, seed=5, tracks="simulated"), root, executor
+        )
 
 
 def test_tasks_without_robot_trials_are_refused():
@@ -66,7 +68,7 @@ def test_demo_folder_is_reused(run, tmp_path):
     root, _, _ = run
     shutil.copytree(root / "demos", tmp_path / "demos")
     stamp = (tmp_path / "demos" / demo_folder_name(TASK, 0) / "synth.json").stat().st_mtime
-    bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=1)
+    bench = RobotBench(tasks=(TASK,), robots=("aloha",), trials=1, tracks="simulated")
     with InProcess() as executor:
         run_bench(bench, tmp_path, executor)
     assert (tmp_path / "demos" / demo_folder_name(TASK, 0) / "synth.json").stat().st_mtime == stamp

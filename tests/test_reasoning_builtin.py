@@ -15,7 +15,7 @@ from chain_of_modality.reasoning.config import MODALITY_SETS, AnalysisConfig
 from chain_of_modality.synth.generate import SynthOptions, generate_demo
 from chain_of_modality.tasks import get_task
 
-_OPTIONS = SynthOptions(noise="low", size=(320, 240))
+_OPTIONS = SynthOptions(noise="low", size=(320, 240), tracks="simulated")
 _TASKS = ("insert_plug", "play_drum")
 
 

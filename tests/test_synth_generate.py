@@ -28,7 +28,7 @@ MIN_AGREEMENT = {"low": 0.9, "medium": 0.75}
 @pytest.fixture(scope="module")
 def bottle_demo(tmp_path_factory):
     path = tmp_path_factory.mktemp("synth") / "open_bottle-0000"
-    options = SynthOptions(size=SMALL, overrides={"twists": 2}, duration_scale=0.6)
+    options = SynthOptions(size=SMALL, overrides={"twists": 2}, duration_scale=0.6, tracks="simulated")
     return generate_demo("open_bottle", path, seed=7, options=options)
 
 
@@ -36,6 +36,7 @@ def test_a_synthetic_demo_is_a_complete_usable_demo_folder(bottle_demo):
     assert validate_demo(bottle_demo) == []
     names = {p.name for p in bottle_demo.iterdir()}
     assert {"demo.json", "video.mp4", "emg.csv", "hands.json", "masks", "plan.json", "synth.json"} <= names
+    assert "hands_true.json" in names
     manifest = json.loads((bottle_demo / "demo.json").read_text())
     assert "task" not in manifest and "open_bottle" not in json.dumps(manifest)
     assert manifest["force_source"] == "emg" and manifest["emg"]["scale"] > 0
@@ -48,6 +49,7 @@ def test_a_synthetic_demo_is_a_complete_usable_demo_folder(bottle_demo):
         assert last_twist < demo.duration
     synth = load_synth(bottle_demo / "synth.json")
     assert synth.task == "open_bottle" and synth.seed == 7 and synth.variation["twists"] == 2
+    assert synth.tracks == "simulated"
     assert get_task(synth.task).variation_from_json(synth.variation).twists == 2
 
 
@@ -60,7 +62,7 @@ def test_the_ground_truth_plan_repeats_the_twist_cycle(bottle_demo):
 
 
 def test_equal_seeds_give_equal_demos_and_other_seeds_differ(bottle_demo, tmp_path):
-    options = SynthOptions(size=SMALL, overrides={"twists": 2}, duration_scale=0.6)
+    options = SynthOptions(size=SMALL, overrides={"twists": 2}, duration_scale=0.6, tracks="simulated")
     again = generate_demo("open_bottle", tmp_path / "again", seed=7, options=options)
     for name in ("hands.json", "plan.json", "emg.csv"):
         assert (again / name).read_bytes() == (bottle_demo / name).read_bytes(), name
@@ -69,7 +71,7 @@ def test_equal_seeds_give_equal_demos_and_other_seeds_differ(bottle_demo, tmp_pa
 
 
 def test_audio_demos_take_their_force_from_the_sound_track(tmp_path):
-    options = SynthOptions(size=SMALL, overrides={"beat": "LSL"})
+    options = SynthOptions(size=SMALL, overrides={"beat": "LSL"}, tracks="simulated")
     path = generate_demo("play_drum", tmp_path / "drum", seed=1, options=options)
     with load_demo(path) as demo:
         assert demo.manifest.force_source == "audio" and demo.emg is None
@@ -83,6 +85,7 @@ def test_audio_demos_take_their_force_from_the_sound_track(tmp_path):
         (dict(noise="loud"), "noise"),
         (dict(fps=25.0), "fps"),
         (dict(duration_scale=10.0), "duration scale"),
+        (dict(tracks="hamer"), "tracks must be 'mediapipe' or 'simulated'"),
     ],
 )
 def test_bad_options_are_refused_with_a_reason(options, message):
@@ -146,6 +149,6 @@ def test_every_task_is_sensed_at_every_noise_level(noise):
 
 
 def test_a_noisy_demo_is_still_a_usable_demo(tmp_path):
-    options = SynthOptions(size=SMALL, noise="high", duration_scale=0.5)
+    options = SynthOptions(size=SMALL, noise="high", duration_scale=0.5, tracks="simulated")
     path = generate_demo("press_cube", tmp_path / "noisy", seed=2, options=options)
     assert validate_demo(path) == []

@@ -1,7 +1,8 @@
 """``com bench analysis``: Table I of the paper, resumable: plan accuracy and similarity per task and method.
 
 For each task, N synthetic demos (``RUN_DIR/demos/TASK-0000``, seed = seed + index) are generated,
-or reused when a demo of the same task, seed and noise is there. Each demo is analysed R times
+or reused when a demo of the same task, seed, noise and hand tracker is there (MediaPipe tracks
+the demos' hands unless ``tracks="simulated"``). Each demo is analysed R times
 (repeats differ by the model's sampling seed, the repeat's index, where the API takes one) by
 every method of the table: each strategy over all modalities (the strategy comparison) and
 Chain-of-Modality over each modality set (the ablation); each plan is scored against the demo's
@@ -33,6 +34,8 @@ from chain_of_modality.reasoning.config import MODALITY_SETS, STRATEGIES
 from chain_of_modality.vlm.base import VLMBackend
 
 NOISES = ("low", "medium", "high")
+TRACKS = ("mediapipe", "simulated")
+"""What tracks the demos' hands (``synth.generate.TRACKERS``, named here to keep ``synth`` unimported)."""
 ALL = "all"
 COM = "com"
 AVERAGE = "average"
@@ -99,6 +102,7 @@ class AnalysisBench(Benchmark):
         _require_known("strategy", self.strategies, STRATEGIES)
         _require_known("modality set", self.modality_sets, tuple(MODALITY_SETS))
         _require_known("noise", (self.noise,), NOISES)
+        _require_known("tracks", (self.tracks,), TRACKS)
         for name, count in (("--n", self.n), ("--repeats", self.repeats)):
             if count < 1:
                 raise BenchError(f"{name} must be at least 1, got {count}")
@@ -204,6 +208,7 @@ def demo_units(bench: AnalysisBench, run_dir: str | Path) -> list[Unit]:
                 "path": str(demo_path(run_dir, task, index)),
                 "seed": bench.seed + index,
                 "noise": bench.noise,
+                "tracks": bench.tracks,
             },
         )
         for task in bench.tasks
@@ -307,7 +312,7 @@ def caption(bench: AnalysisBench) -> str:
     repeats = "" if bench.builtin else f", {_count(bench.repeats, 'repeat')} a demo"
     return (
         f"Plan accuracy / similarity ({bench.vlm}; {_count(bench.n, 'demo')} a task{repeats}; "
-        f"{bench.noise} noise; mean over demos and repeats)"
+        f"{bench.noise} noise; {bench.tracks} hand tracks; mean over demos and repeats)"
     )
 
 
@@ -325,7 +330,7 @@ def write_outputs(bench: AnalysisBench, rows: Sequence[Row], run_dir: str | Path
 
 
 def demo_unit(payload: dict[str, Any]) -> dict[str, Any]:
-    """Worker: generate one demo, unless the folder already holds this task, seed and noise's demo.
+    """Worker: generate one demo, unless the folder already holds this task, seed, noise and tracker's demo.
 
     ``generate_demo`` writes into a staging folder and renames it when complete, so a killed
     generation leaves no demo behind and is redone.
@@ -337,13 +342,15 @@ def demo_unit(payload: dict[str, Any]) -> dict[str, Any]:
         "task": payload["task"],
         "seed": payload["seed"],
         "noise": payload["noise"],
+        "tracks": payload["tracks"],
         "generator_version": GENERATOR_VERSION,
     }
     if _provenance(path, wanted) == wanted and (path / "plan.json").is_file():
         return {"generated": False}
     from chain_of_modality.synth.generate import SynthOptions, generate_demo  # a few seconds of imports
 
-    generate_demo(payload["task"], path, seed=payload["seed"], options=SynthOptions(noise=payload["noise"]))
+    options = SynthOptions(noise=payload["noise"], tracks=payload["tracks"])
+    generate_demo(payload["task"], path, seed=payload["seed"], options=options)
     return {"generated": True}
 
 

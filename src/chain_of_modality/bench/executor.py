@@ -279,6 +279,8 @@ class Benchmark:
         seed: seed of the demos (and whatever else the benchmark randomises).
         noise: sensor noise of the demos.
         cache_path: the model reply cache, or None for none.
+        tracks: what tracks the demos' hands, ``mediapipe`` (as a user's recording is tracked) or
+            ``simulated`` (the renderer's tips with tracker-like noise; fast).
     """
 
     kind: ClassVar[str]
@@ -290,10 +292,17 @@ class Benchmark:
     seed: int = 0
     noise: str = "medium"
     cache_path: str | None = None
+    tracks: str = "mediapipe"
 
     def fixed_options(self) -> dict[str, Any]:
         """The options a resumed run must repeat exactly (``run.json``)."""
-        return {"vlm": self.vlm, "base_url": self.base_url, "seed": self.seed, "noise": self.noise}
+        return {
+            "vlm": self.vlm,
+            "base_url": self.base_url,
+            "seed": self.seed,
+            "noise": self.noise,
+            "tracks": self.tracks,
+        }
 
     def growing_options(self) -> dict[str, Any]:
         """The options a resumed run may only extend (``run.json``)."""

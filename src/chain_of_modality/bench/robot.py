@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from chain_of_modality._atomic import write_text_atomic
-from chain_of_modality.bench.analysis import NOISES, demo_path, process_backend
+from chain_of_modality.bench.analysis import NOISES, TRACKS, demo_path, process_backend
 from chain_of_modality.bench.executor import Benchmark, Stage, Unit
 from chain_of_modality.bench.store import BenchError, ResultStore
 from chain_of_modality.bench.tables import Cell, Section, markdown, plot_sections
@@ -82,6 +82,8 @@ class RobotBench(Benchmark):
             raise BenchError(f"--trials must be at least 1, got {self.trials}")
         if self.noise not in NOISES:
             raise BenchError(f"unknown noise {self.noise!r}; noises are {', '.join(NOISES)}")
+        if self.tracks not in TRACKS:
+            raise BenchError(f"unknown tracks {self.tracks!r}; valid: {', '.join(TRACKS)}")
 
     def growing_options(self) -> dict[str, Any]:
         """The options a resumed run may only extend."""
@@ -97,6 +99,7 @@ class RobotBench(Benchmark):
                     "path": str(demo_path(run_dir, task, 0)),
                     "seed": self.seed,
                     "noise": self.noise,
+                    "tracks": self.tracks,
                 },
             )
             for task in self.tasks
@@ -223,8 +226,8 @@ def caption(bench: RobotBench) -> str:
     """What the table shows."""
     return (
         f"Robot success, trials succeeded / trials ({bench.vlm} analysis and program from one synthetic "
-        f"demonstration a task, {bench.trials} randomised scenes a task and robot, every other one with "
-        "unseen objects where the task has them)"
+        f"demonstration a task, hands tracked by {bench.tracks}, {bench.trials} randomised scenes a task "
+        "and robot, every other one with unseen objects where the task has them)"
     )
 
 

@@ -15,6 +15,8 @@ from chain_of_modality.cli.options import (
     ExecutorOption,
     JsonLastOption,
     Noise,
+    Tracks,
+    TracksOption,
     VlmOption,
     WorkersOption,
     reply_cache,
@@ -58,6 +60,7 @@ def bench_analysis(
         int, typer.Option("--seed", help="Seed of each task's first demo; demo i uses seed + i.")
     ] = 0,
     noise: Annotated[Noise, typer.Option("--noise", help="Sensor noise of the demos.")] = Noise.medium,
+    tracks: TracksOption = Tracks.mediapipe,
     workers: WorkersOption = 1,
     executor: ExecutorOption = "local",
     out: Annotated[Path | None, _out_option("analysis")] = None,
@@ -77,6 +80,7 @@ def bench_analysis(
         seed=seed,
         noise=noise.value,
         cache_path=reply_cache(vlm),
+        tracks=tracks.value,
     )
     if spec.builtin:
         stderr.print(
@@ -103,6 +107,7 @@ def bench_robot(
     noise: Annotated[
         Noise, typer.Option("--noise", help="Sensor noise of the demonstrations.")
     ] = Noise.medium,
+    tracks: TracksOption = Tracks.mediapipe,
     workers: WorkersOption = 1,
     executor: ExecutorOption = "local",
     out: Annotated[Path | None, _out_option("robot")] = None,
@@ -120,6 +125,7 @@ def bench_robot(
         seed=seed,
         noise=noise.value,
         cache_path=reply_cache(vlm),
+        tracks=tracks.value,
     )
     _run_and_print(robot, spec, out, executor, workers, as_json)
 

@@ -10,11 +10,12 @@ from typing import Annotated, Any
 
 import typer
 
-from chain_of_modality.cli.options import Noise, stderr, stdout, unit_progress
+from chain_of_modality.cli.options import Noise, Tracks, TracksOption, stderr, stdout, unit_progress
 from chain_of_modality.cli.task_options import WithTaskOptions, flag
 from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.tasks import TASKS, get_task
 
+_REDRAW_EVERY = 10  # frames between progress-bar redraws
 _AUDIO_SUFFIXES = {".wav", ".flac", ".mp3", ".ogg", ".m4a", ".aac", ".mp4", ".mov", ".mkv", ".webm", ".avi"}
 
 
@@ -181,6 +182,7 @@ def synth(
         float, typer.Option("--duration-scale", help="Slow the person down (> 1) or speed them up (< 1).")
     ] = 1.0,
     noise: Annotated[Noise, typer.Option("--noise", help="Noise of every sensor.")] = Noise.medium,
+    tracks: TracksOption = Tracks.mediapipe,
     force_modality: Annotated[
         ForceModality | None,
         typer.Option(
@@ -193,7 +195,11 @@ def synth(
         bool, typer.Option("--list", help="List the tasks and their variation options.")
     ] = False,
 ) -> None:
-    """Generate synthetic multimodal human demonstrations of a task (video, EMG or sound, hands, masks)."""
+    """Generate synthetic multimodal human demonstrations of a task (video, EMG or sound, hands, masks).
+
+    Each demo's hands.json is MediaPipe's tracking of its own video unless --tracks simulated;
+    the renderer's true fingertips go to hands_true.json, which no analysis reads.
+    """
     from chain_of_modality.synth.generate import SynthOptions, demo_folder_name, generate_demo
 
     if list_tasks:
@@ -212,8 +218,9 @@ def synth(
         force_modality=force_modality.value if force_modality else None,
         duration_scale=duration_scale,
         overrides=overrides,
+        tracks=tracks.value,
     )
-    with unit_progress() as bar:
+    with unit_progress(auto_refresh=False) as bar:
         demos = bar.add_task(f"{task}: demos", total=n)
         frames = bar.add_task("frames", total=None)
         for index in range(n):
@@ -224,9 +231,19 @@ def synth(
                 path,
                 seed=seed + index,
                 options=options,
-                progress=lambda done, total: bar.update(frames, completed=done, total=total),
+                progress=lambda done, total: bar.update(
+                    frames, completed=done, total=total, refresh=done % _REDRAW_EVERY == 0
+                ),
+                tracking_progress=lambda done, total, name=path.name: bar.update(
+                    frames,
+                    completed=done,
+                    total=total,
+                    description=f"tracking hands in {name}",
+                    refresh=done % _REDRAW_EVERY == 0,
+                ),
             )
             bar.advance(demos)
+            bar.refresh()
             stdout.print(f"wrote {path}")
 
 

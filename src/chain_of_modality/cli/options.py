@@ -48,6 +48,24 @@ class Noise(StrEnum):
     high = "high"
 
 
+class Tracks(StrEnum):
+    """What tracks the hands of synthetic demos."""
+
+    mediapipe = "mediapipe"
+    simulated = "simulated"
+
+
+TracksOption = Annotated[
+    Tracks,
+    typer.Option(
+        "--tracks",
+        help="Hand tracks of the demos: mediapipe (default; MediaPipe Hands on the rendered video, "
+        "as `com hands` tracks a recording) or simulated (the renderer's fingertips with "
+        "tracker-like noise; fast, for tests).",
+    ),
+]
+
+
 def default_cache() -> Path:
     """Where model replies are cached: ``$XDG_CACHE_HOME/chain-of-modality/vlm.sqlite``."""
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
@@ -84,12 +102,16 @@ def backend_for(
     )
 
 
-def unit_progress():
-    """A transient progress bar on stderr that counts what is done of how many, and the time left."""
+def unit_progress(*, auto_refresh: bool = True):
+    """A transient progress bar on stderr that counts what is done of how many, and the time left.
+
+    ``auto_refresh=False``: redrawn only by updates that ask for it (no refresh thread), for a bar
+    that is up while MediaPipe starts and holds stderr (see ``hands.mediapipe_tracker``).
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    return Progress(*columns, console=stderr, transient=True)
+    return Progress(*columns, console=stderr, transient=True, auto_refresh=auto_refresh)
 
 
 def print_analysis(stages: dict[str, str], plan_text: str) -> None:

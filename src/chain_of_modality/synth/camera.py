@@ -28,7 +28,7 @@ _PLACEMENTS = {
     "chest": ((0.0, 0.17, 0.35), (0.0, 0.46, 0.06), 68.0, 0.02, 0.03, 3.0),
     "tripod": ((0.72, -0.05, 0.78), (0.0, 0.5, 0.04), 44.0, 0.05, 0.04, 3.0),
 }
-_FRAME_MARGIN = 0.15  # share of the half field of view left around the hands: a hand is bigger than its anchors
+_FRAME_MARGIN = 0.15  # share of the half field of view left around the hands (bigger than their anchors)
 _MAX_FOVY = 80.0  # [deg] the widest a framed camera opens (a wide-angle action camera's)
 _STEP_UP = 0.02  # [m] how far a framed camera rises at a time
 _MAX_STEPS_UP = 10  # a chest camera stays below the chin (the chest and head are behind it)

@@ -38,10 +38,10 @@ from chain_of_modality.plan.skills import ARMS
 from chain_of_modality.signals.force import emg_full_scale
 from chain_of_modality.sim.performance import FORCE_RATE, REST_EFFORT, Performance, time_scaled
 from chain_of_modality.synth import GENERATOR_VERSION
-from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
-from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
 from chain_of_modality.synth.animate import hand_points
+from chain_of_modality.synth.audio import AUDIO_RATE, synthesize_audio
 from chain_of_modality.synth.camera import framed_camera
+from chain_of_modality.synth.emg import MYO_RATE, emg_csv_lines, noise_scale, synthesize_emg
 from chain_of_modality.synth.look import Look, sample_look
 from chain_of_modality.synth.render import frame_times, render_performance
 from chain_of_modality.tasks import get_task
