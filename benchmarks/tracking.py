@@ -7,13 +7,15 @@ on the encoded video, as ``com hands`` writes it) and compared with their ``hand
   hidden behind an object) that a tracked hand matches it (tracked and true hands paired by
   their mean tip distance; a pair further apart than the true hand's size does not count);
 - handedness: share of the found hands whose side (left/right) is the true one;
-- tip error: median and 95th percentile of the thumb and middle tips of found hands [px].
+- tip error: median and 95th percentile of the thumb and middle tips of found hands with both
+  tips in sight [px] (a tip behind an object can only be guessed, by any tracker).
 
 The video does not depend on the noise level (only the sensors and the simulated tracker do),
 so MediaPipe's figures are the same at every level; ``--tracks simulated --noise high`` measures
 the simulated tracker instead.
 
     PYTHONPATH=src .venv/bin/python benchmarks/tracking.py [--tasks open_bottle,play_drum] [--demos 3]
+        [--keep FOLDER [--reuse]]
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ def compare(tracked: HandTracks, truth: HandTracks) -> dict[str, np.ndarray]:
     """Per frame and true hand: visible, found, side right; and the tip errors of found hands.
 
     Returns:
-        ``visible``, ``found``, ``side_right``: (n, 2) bool; ``errors``: (m,) [px] tip errors.
+        ``visible``, ``found``, ``side_right``: (n, 2) bool; ``errors``: (m,) [px] tip errors of
+        the found hands with both tips in sight.
     """
     n = truth.n_frames
     visible = truth.seen & (np.nan_to_num(truth.confidence) > 0)
@@ -66,7 +69,8 @@ def compare(tracked: HandTracks, truth: HandTracks) -> dict[str, np.ndarray]:
             used_tracked.add(s)
             found[k, t] = True
             side_right[k, t] = s == t
-            errors.extend(distance.tolist())
+            if truth.confidence[k, t] == 1.0:
+                errors.extend(distance.tolist())
     return {"visible": visible, "found": found, "side_right": side_right, "errors": np.array(errors)}
 
 
@@ -78,6 +82,9 @@ def main() -> None:
     parser.add_argument("--tracks", choices=TRACKERS, default="mediapipe", help="tracker to measure")
     parser.add_argument("--noise", choices=NOISE_LEVELS, default="medium", help="simulated tracker's noise")
     parser.add_argument("--keep", type=Path, help="keep the demos in this folder (to look at them)")
+    parser.add_argument(
+        "--reuse", action="store_true", help="measure the demos already kept in --keep instead of making them"
+    )
     args = parser.parse_args()
 
     header = f"{'task':<20}{'demo':>6}{'camera':>8}{'frames':>8}"
@@ -90,7 +97,9 @@ def main() -> None:
             for index in range(args.demos):
                 seed = args.seed + index
                 options = SynthOptions(noise=args.noise, tracks=args.tracks)
-                path = generate_demo(name, root / f"{name}-{seed}", seed=seed, options=options)
+                path = root / f"{name}-{seed}"
+                if not (args.reuse and (path / HANDS_TRUE_FILE).is_file()):
+                    generate_demo(name, path, seed=seed, options=options)
                 tracked, truth = (load_hands_json(path / file) for file in ("hands.json", HANDS_TRUE_FILE))
                 result = compare(tracked, truth)
                 camera = load_synth(path / "synth.json").look.camera.viewpoint
