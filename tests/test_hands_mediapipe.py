@@ -197,3 +197,17 @@ def test_bad_inputs_give_one_line_errors(tmp_path):
         track_path(tmp_path)
     with pytest.raises(DemoFormatError, match="nothing.mp4: no such file"):
         track_path(tmp_path / "nothing.mp4")
+
+
+def test_a_hand_reported_twice_is_kept_once_and_at_most_two_hands_are_kept():
+    from chain_of_modality.hands.mediapipe_tracker import distinct_hands
+
+    def hand(x: float) -> np.ndarray:  # 21 landmarks: wrist at (x, 300), the rest 60 px up
+        landmarks = np.tile([x, 240.0], (21, 1))
+        landmarks[0] = (x, 300.0)
+        return landmarks
+
+    reported = [(hand(100), 0.9, "Left"), (hand(104), 0.95, "Left"), (hand(400), 0.8, "Right")]
+    kept = distinct_hands(reported)
+    assert [score for _, score, _ in kept] == [0.95, 0.8]  # the more confident copy of the left one
+    assert len(distinct_hands([(hand(100 + 200 * k), 0.9 - 0.1 * k, "Left") for k in range(3)])) == 2

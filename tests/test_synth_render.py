@@ -14,7 +14,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: render o
 import numpy as np
 import pytest
 
-from chain_of_modality.synth.camera import camera_intrinsics, project
+from chain_of_modality.synth.animate import hand_points
+from chain_of_modality.synth.camera import camera_intrinsics, framed_camera, nominal_camera, project
 from chain_of_modality.synth.look import Look, sample_look
 from chain_of_modality.synth.render import BACKGROUND, render_performance
 from chain_of_modality.tasks import get_task
@@ -72,6 +73,25 @@ def test_objects_are_where_the_camera_model_projects_them(rendered) -> None:
         (x, y), depth = project(np.array(point), look.camera, intrinsics)
         assert depth > 0
         assert rendering.names[frames[0].labels[int(y), int(x)]] == name
+
+
+def test_the_framed_camera_keeps_the_hands_of_the_whole_performance_in_the_picture() -> None:
+    variation, performance, look = _inputs()
+    hands = hand_points(performance, look.person, np.arange(0, performance.duration, 1 / FPS))
+    aspect = SIZE[0] / SIZE[1]
+
+    def inside(camera) -> float:
+        pixels, depth = project(hands, camera, camera_intrinsics(camera.fovy, *SIZE))
+        ok = (depth > 0) & (pixels >= 0).all(axis=-1) & (pixels < SIZE).all(axis=-1)
+        return float(ok.mean())
+
+    framed = framed_camera(look.camera, hands, aspect)
+    assert inside(look.camera) < 1.0 and inside(framed) == 1.0  # the drawn camera cuts the cap's hand off
+    assert framed.fovy <= 80.0 and framed.position[2] >= look.camera.position[2]
+    assert framed_camera(framed, hands, aspect) == framed  # a camera that sees them all stays
+    wide = nominal_camera("tripod")
+    table = np.array([[0.0, 0.5, 0.0], [0.05, 0.45, 0.0]])
+    assert framed_camera(wide, table, aspect) == wide
 
 
 def test_intrinsics_are_the_pinhole_of_the_vertical_field_of_view() -> None:

@@ -85,3 +85,18 @@ def test_unknown_noise_level_is_refused() -> None:
     pixels, occluded, size = _truth(10)
     with pytest.raises(SignalError, match="unknown noise level 'extreme': choose one of low, medium, high"):
         simulate_tracker(pixels, occluded, size, FPS, SIZE, "extreme", np.random.default_rng(0))
+
+
+def test_true_tracks_keep_hands_in_the_image_and_say_how_much_is_hidden() -> None:
+    from chain_of_modality.synth.tracks import TRUTH_SOURCE, true_tracks
+
+    pixels, occluded, size = _truth(60)
+    pixels[10:20, 1, 0, 0] = 700.0  # the right thumb leaves the image
+    occluded[30:40, 0, 1] = True  # the left middle fingertip behind an object
+    occluded[40:50, 0] = True  # the whole left hand behind it
+    tracks = true_tracks(pixels, occluded, size, FPS, SIZE)
+    assert tracks.source == TRUTH_SOURCE
+    assert not tracks.seen[10:20, 1].any() and tracks.seen[:10, 1].all()
+    np.testing.assert_array_equal(tracks.points[tracks.seen], pixels[tracks.seen])
+    assert (tracks.confidence[30:40, 0] == 0.5).all() and (tracks.confidence[40:50, 0] == 0.0).all()
+    assert (tracks.confidence[:30, 0] == 1.0).all()

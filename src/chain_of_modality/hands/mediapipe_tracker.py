@@ -277,10 +277,10 @@ class _Hands:
             pixels = np.array([(p.x * width, p.y * height) for p in landmarks.landmark])
             best = handedness.classification[0]
             hands.append((pixels, float(best.score), best.label))
-        return _distinct_hands(hands)
+        return distinct_hands(hands)
 
 
-def _distinct_hands(hands: list[tuple[np.ndarray, float, str]]) -> list[tuple[np.ndarray, float, str]]:
+def distinct_hands(hands: list[tuple[np.ndarray, float, str]]) -> list[tuple[np.ndarray, float, str]]:
     """At most two hands, most confident first, a hand found twice kept once.
 
     In video mode the graph sometimes reports a tracked hand and a fresh detection of the same

@@ -153,7 +153,8 @@ def framed_camera(
         aimed = _aimed(CameraPose(pose.viewpoint, position, pose.target, pose.fovy), points)
         fovy = math.degrees(2 * math.atan(_needed_tan(aimed, points, aspect) * (1 + margin)))
         if fovy <= widest or step == _MAX_STEPS_UP:
-            return dataclasses.replace(aimed, fovy=round(min(max(pose.fovy, fovy), widest), 3))
+            # Rounded up, so that the framed camera passes the check above as it is.
+            return dataclasses.replace(aimed, fovy=math.ceil(min(max(pose.fovy, fovy), widest) * 1000) / 1000)
     raise AssertionError("unreachable")
 
 
