@@ -7,16 +7,20 @@
   :mod:`~chain_of_modality.synth.camera`: the person, their appearance, the camera.
 - :mod:`~chain_of_modality.synth.animate`, :mod:`~chain_of_modality.synth.shadows`,
   :mod:`~chain_of_modality.synth.render`: kinematic animation and rendering of frames and labels.
-- :mod:`~chain_of_modality.synth.tracks`: tracker-like fingertip tracks.
+- :mod:`~chain_of_modality.synth.tracks`: the true fingertips, and tracker-like tracks made from
+  them (MediaPipe itself tracks the video unless a demo asks for simulated tracks).
 - :mod:`~chain_of_modality.synth.emg`, :mod:`~chain_of_modality.synth.audio`: the sensors.
 
 Nothing heavy is imported here; import the module you need.
 """
 
-GENERATOR_VERSION = "3"
+GENERATOR_VERSION = "4"
 """Bumped whenever the same seed would give a different demo; ``synth.json`` records it.
 
 v2: the EMG calibration is in the demo's noise floors; pressing cubes is one hand's by default.
 v3: ``emg.scale`` is the squeeze's plateau mean of the EMG activation averaged over channels (it
 was the maximum over channels), so demos of v2 would read every force too low.
+v4: ``hands.json`` is MediaPipe's tracking of the video (``tracks`` in ``synth.json``; the simulated
+tracker on request) and ``hands_true.json`` holds the true tips; the camera is framed to keep the
+hands in the picture; fingers have three phalanges and the skin is matt.
 """
