@@ -4,6 +4,7 @@ Each task's performance is slowed or sped up to last 20 s, then rendered (640x48
 sensed (EMG with calibration, sound), encoded (H.264 + AAC) and written as a demo folder.
 
     .venv/bin/python benchmarks/synth.py [--tasks open_bottle,play_drum] [--seconds 20] [--fps 30]
+        [--tracks mediapipe|simulated]
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from chain_of_modality.synth.generate import _STREAMS, SynthOptions, generate_demo  # noqa: E402
+from chain_of_modality.synth.generate import _STREAMS, TRACKERS, SynthOptions, generate_demo  # noqa: E402
 from chain_of_modality.tasks import get_task, task_names  # noqa: E402
 
 
@@ -35,6 +36,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="demo length [s]")
     parser.add_argument("--fps", type=float, default=30.0, help="video frame rate: 30 or 60")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tracks", choices=TRACKERS, default="mediapipe", help="what tracks the hands")
     args = parser.parse_args()
 
     print(f"{'task':<20}{'demo [s]':>9}{'frames':>8}{'generate [s]':>14}{'x real time':>13}")
@@ -42,7 +44,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         for name in args.tasks.split(","):
             scale = float(np.clip(args.seconds / natural_duration(name, args.seed), 0.5, 3.0))
-            options = SynthOptions(fps=args.fps, duration_scale=scale)
+            options = SynthOptions(fps=args.fps, duration_scale=scale, tracks=args.tracks)
             start = time.perf_counter()
             path = generate_demo(name, Path(folder) / name, seed=args.seed, options=options)
             elapsed = time.perf_counter() - start
