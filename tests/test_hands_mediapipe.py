@@ -236,3 +236,17 @@ def test_a_frame_with_three_hands_keeps_two_and_says_so_in_the_notes(monkeypatch
         tracks.notes == "1 frame had more than two hands; kept the two most consistent with the tracks so far"
     )
     assert HandTracks.from_json(json.loads(json.dumps(tracks.to_json()))).notes == tracks.notes
+
+
+def test_a_hand_reported_twice_is_kept_once_and_distinct_extra_hands_stay():
+    from chain_of_modality.hands.mediapipe_tracker import distinct_hands
+
+    def hand(x: float) -> np.ndarray:  # 21 landmarks: wrist at (x, 300), the rest 60 px up
+        landmarks = np.tile([x, 240.0], (21, 1))
+        landmarks[0] = (x, 300.0)
+        return landmarks
+
+    reported = [(hand(100), 0.9, "Left"), (hand(104), 0.95, "Left"), (hand(400), 0.8, "Right")]
+    kept = distinct_hands(reported)
+    assert [score for _, score, _ in kept] == [0.95, 0.8]  # the more confident copy of the left one
+    assert len(distinct_hands([(hand(100 + 200 * k), 0.9 - 0.1 * k, "Left") for k in range(3)])) == 3

@@ -28,7 +28,7 @@ from chain_of_modality.synth.animate import Animation
 from chain_of_modality.synth.camera import CAMERA_NAME, Intrinsics, add_camera, camera_intrinsics, project
 from chain_of_modality.synth.look import Look, default_look
 from chain_of_modality.synth.shadows import SHADOW_GROUP, BlobShadows, add_blob_shadows
-from chain_of_modality.synth.tracks import simulate_tracker
+from chain_of_modality.synth.tracks import simulate_tracker, true_tracks
 from chain_of_modality.tasks.base import VariationError
 
 if TYPE_CHECKING:
@@ -94,7 +94,7 @@ class DemoRendering:
     """A performance ready to render, frame by frame.
 
     Use as a context manager (it holds an OpenGL context), iterate :meth:`frames` once, then read
-    :meth:`fingertips` or :meth:`hand_tracks`; the frames are not kept.
+    :meth:`fingertips`, :meth:`hand_tracks` or :meth:`true_tracks`; the frames are not kept.
 
     Args:
         task: the task.
@@ -136,8 +136,8 @@ class DemoRendering:
         self.width, self.height = width, height
         self.look = look
         self.intrinsics: Intrinsics = camera_intrinsics(look.camera.fovy, width, height)
-        n_frames = int(np.floor(performance.duration * fps)) + 1
-        self.times = np.arange(n_frames) / fps
+        self.times = frame_times(performance.duration, fps)
+        n_frames = len(self.times)
         self.animation = Animation(self.model, performance, look.person, self.times)
         self._shadows = BlobShadows(self.model, self.animation, look.person.hand_scale)
         self.names, self._geom_labels = _label_table(self.model, task, variation)
@@ -238,6 +238,11 @@ class DemoRendering:
         pixels, occluded, hand_size = self.fingertips()
         return simulate_tracker(pixels, occluded, hand_size, self.fps, (self.width, self.height), noise, rng)
 
+    def true_tracks(self) -> HandTracks:
+        """The renderer's true fingertips as tracks (see :func:`true_tracks`): what a tracker should find."""
+        pixels, occluded, hand_size = self.fingertips()
+        return true_tracks(pixels, occluded, hand_size, self.fps, (self.width, self.height))
+
     def _record_tips(self, frame: int, labels: np.ndarray) -> None:
         for h in range(len(ARMS)):
             self._knuckles_world[frame, h] = self.data.site_xpos[self._knuckle_sites[h]]
@@ -250,6 +255,11 @@ class DemoRendering:
                 inside = depth[h, t] > 0 and 0 <= x < self.width and 0 <= y < self.height
                 if inside:
                     self._occluded[frame, h, t] = labels[int(y), int(x)] not in self._hand_labels[side]
+
+
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    """(n,) times [s] of the frames of a performance lasting ``duration`` [s]: frame k at k / fps."""
+    return np.arange(int(np.floor(duration * fps)) + 1) / fps
 
 
 def render_performance(
