@@ -45,7 +45,7 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
         "Push_towards('right', (1e300, 0.0, 0.1), 50)\n"
     )
     result, seconds = execute(program)
-    assert seconds < 15 and result.returncode == 0, result.stderr
+    assert seconds < 15 and result.returncode == 1, result.stderr  # the program ran, the trial failed
     report = the_json_line(result)
     assert report["successes"] == 0
     (trial,) = report["per_trial"]
@@ -61,12 +61,11 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("source", "options", "rc", "stopped", "calls", "message"),
+    ("source", "options", "stopped", "calls", "message"),
     [
         (
             "n = 2\nfor _ in range(40):\n    n = n * n\nprint(n)\n",
             ("--compute-seconds", "1"),
-            1,
             "compute",
             0,
             "stopped by the compute budget: 1 s of CPU in the program's own Python (line 3)",
@@ -74,7 +73,6 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
         (
             "from skills import Release\nfor _ in range(500):\n    Release('left')\n",
             (),
-            1,
             "budget",
             32,
             "stopped at skill call 33, Release('left') on line 3: the budget is 32 calls",
@@ -82,7 +80,6 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
         (
             "from skills import Press\nPress('left', 'cube' * 10**6, 50)\n",
             (),
-            0,
             "skill-error",
             1,
             "Press('left', 'cubecubecubecubecubecubecubecubecubec...becubecu...) failed on line 2: "
@@ -91,11 +88,11 @@ def test_prints_go_to_the_log_and_a_far_target_is_refused_before_ik(tmp_path):
     ],
     ids=["compute-bomb", "500-legal-calls", "6-MB-argument"],
 )
-def test_a_bound_stops_the_program_in_seconds(tmp_path, source, options, rc, stopped, calls, message):
+def test_a_bound_stops_the_program_in_seconds(tmp_path, source, options, stopped, calls, message):
     program = tmp_path / "program.py"
     program.write_text(source)
     result, seconds = execute(program, *options)
-    assert seconds < 15 and result.returncode == rc, result.stderr
+    assert seconds < 15 and result.returncode == 1, result.stderr  # the program ran and its trial failed
     (trial,) = the_json_line(result)["per_trial"]
     assert (trial["stopped"], trial["calls"], trial["log"]) == (stopped, calls, "")
     assert trial["message"].startswith(message) and len(trial["message"]) <= 300
