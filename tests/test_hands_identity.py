@@ -1,9 +1,7 @@
 """Left/right identity: labels as evidence, continuity over time as the deciding factor."""
 
 import numpy as np
-import pytest
 
-from chain_of_modality.errors import SignalError
 from chain_of_modality.hands.identity import HandDetection, SideAssigner
 
 LEFT, RIGHT = 0, 1
@@ -57,6 +55,11 @@ def test_far_new_hand_takes_the_free_side_and_memory_expires():
     assert assigner.assign(40, [hand(100, 300, 0.05)]) == [LEFT]
 
 
-def test_more_than_two_hands_is_an_error():
-    with pytest.raises(SignalError, match="3 hands in frame 0, at most 2"):
-        SideAssigner(fps=30).assign(0, [hand(0, 0, 0.5)] * 3)
+def test_a_third_hand_gets_no_side_and_the_two_that_fit_are_kept():
+    # MediaPipe's video mode can report a hand twice (tracked, and found again by its palm detector).
+    assigner = SideAssigner(fps=30)
+    assert assigner.assign(0, [hand(100, 300, 0.1), hand(500, 300, 0.9)]) == [LEFT, RIGHT]
+    sides = assigner.assign(1, [hand(503, 300, 0.9), hand(300, 100, 0.5), hand(102, 301, 0.1)])
+    assert sides == [RIGHT, None, LEFT]
+    # The dropped one left no trace: the next frame's hands still fit the sides they had.
+    assert assigner.assign(2, [hand(104, 302, 0.5), hand(505, 300, 0.5)]) == [LEFT, RIGHT]

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chain_of_modality.errors import SignalError
 from chain_of_modality.hands.tracks import HANDS
 
 # MediaPipe's handedness scores are overconfident: a flipped label often comes with a score of
@@ -61,7 +60,10 @@ class SideAssigner:
     spreads. A hand that stays in view therefore keeps its side whatever the labels say
     (until it nearly overlaps the other hand, where only the labels can tell), two hands of
     one label are split by which label fits each better, and after a hand has been gone for
-    a while the labels decide again. Two detections never get the same side.
+    a while the labels decide again. Two detections never get the same side. A tracker in video
+    mode can report a third hand (a hand it tracks and the same hand found again by its palm
+    detector, or a hand-like object): the two detections that fit the sides best are kept and
+    the others get no side.
     """
 
     def __init__(self, fps: float, *, memory_s: float = _DEFAULT_MEMORY_S) -> None:
@@ -75,29 +77,30 @@ class SideAssigner:
         self._memory_s = memory_s
         self._last: list[_Sighting | None] = [None] * len(HANDS)
 
-    def assign(self, frame: int, detections: Sequence[HandDetection]) -> list[int]:
+    def assign(self, frame: int, detections: Sequence[HandDetection]) -> list[int | None]:
         """Sides of this frame's detections, and remember them for the next frames.
 
         Args:
             frame: frame index (increasing from call to call; frames may be skipped).
-            detections: at most two hands found in this frame.
+            detections: the hands found in this frame (more than two: see the class doc).
 
         Returns:
-            For each detection, the index of its side in ``HANDS`` (0 left, 1 right), all distinct.
-
-        Raises:
-            SignalError: more than two detections.
+            For each detection, the index of its side in ``HANDS`` (0 left, 1 right), all distinct,
+            or None for a detection beyond the two kept.
         """
-        if len(detections) > len(HANDS):
-            raise SignalError(f"hand identity: {len(detections)} hands in frame {frame}, at most 2 allowed")
-        cost = np.array([[self._cost(frame, d, side) for side in range(len(HANDS))] for d in detections])
-        sides = min(
-            itertools.permutations(range(len(HANDS)), len(detections)),
-            key=lambda perm: sum(cost[d, side] for d, side in enumerate(perm)),
+        n_sides = len(HANDS)
+        cost = np.array([[self._cost(frame, d, side) for side in range(n_sides)] for d in detections])
+        # Each detection takes a distinct slot: slots past the sides are "no side", at no cost, so
+        # min(len(detections), 2) detections get sides and the rest none.
+        slots = min(
+            itertools.permutations(range(max(len(detections), n_sides)), len(detections)),
+            key=lambda picks: sum(cost[d, slot] for d, slot in enumerate(picks) if slot < n_sides),
         )
+        sides = [slot if slot < n_sides else None for slot in slots]
         for detection, side in zip(detections, sides, strict=True):
-            self._last[side] = _Sighting(frame, np.asarray(detection.palm, dtype=float), detection.size)
-        return list(sides)
+            if side is not None:
+                self._last[side] = _Sighting(frame, np.asarray(detection.palm, dtype=float), detection.size)
+        return sides
 
     def _cost(self, frame: int, detection: HandDetection, side: int) -> float:
         probability_right = 0.5 + _LABEL_TRUST * (min(max(detection.right_probability, 0.0), 1.0) - 0.5)

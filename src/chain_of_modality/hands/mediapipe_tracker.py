@@ -226,6 +226,8 @@ class _FrameHands:
         ]
         sides = assigner.assign(frame, detections)
         for (landmarks, score, _), detection, side in zip(hands, detections, sides, strict=True):
+            if side is None:  # a third hand reported: the assigner kept the two that fit best
+                continue
             row.points[side] = landmarks[[_THUMB_TIP, _MIDDLE_TIP]]
             row.confidence[side] = score
             row.hand_size[side] = detection.size
