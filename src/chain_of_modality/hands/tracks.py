@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -25,6 +26,12 @@ HANDS_JSON_VERSION = 1
 DEFAULT_MAX_GAP_S = 0.2
 """Longest gap [s] that :func:`fill_gaps` bridges; a hand unseen for longer is left empty."""
 
+_DUPLICATE_HAND_SIZES = 0.5  # two "hands" whose tips all lie closer than this are one hand twice
+_HAND_SPEED_SIZES_S = 5.0  # [hand sizes / s] how far a hand plausibly moves while out of sight
+_JUMP_HAND_SIZES = 1.0  # a grip this far from its neighbours' median has jumped (an occluded tip)
+_JUMP_WINDOW_S = 0.1  # [s] each side of a frame: the neighbours a tip is compared with
+_HAND_SIZE_PERCENTILE = 90.0  # a hand's size: as seen flat (it looks shorter pointing at the camera)
+_FALLBACK_HAND_FRACTION = 0.1  # without a hand size, a hand is taken as this share of the image width
 _PIXEL_DECIMALS = 3  # 1/1000 px: far below tracker noise, keeps hands.json small
 _SCORE_DECIMALS = 4
 _TIME_DECIMALS = 6  # 1 us
@@ -290,6 +297,101 @@ def fill_gaps(tracks: HandTracks, max_gap_s: float = DEFAULT_MAX_GAP_S) -> HandT
         interpolated=interpolated,
         hand_size=hand_size,
     )
+
+
+def clean_tracks(tracks: HandTracks) -> HandTracks:
+    """The tracks without what a real tracker gets wrong in single frames, for reading them.
+
+    MediaPipe reports one hand on both sides at once (its palm detector finds a tracked hand
+    again and labels it the other hand); it moves a fingertip hidden behind the object to
+    some edge of the hand, for a few frames. Each of those frames loses that hand, so the
+    hand is unseen there (and :func:`fill_gaps` bridges it) instead of wrong:
+
+    - a **duplicate**: both sides seen with each tip within half a hand size of the other side's;
+      the side whose own track (frames where the two are apart) passes nearer keeps it, the
+      distance counted in hand sizes plus 5 hand sizes a second of time between;
+    - a **jump**: the grip (the thumb-to-middle vector) more than a hand size from the median of
+      its sightings within 0.1 s: one tip moved without the other (the whole hand moving fast,
+      a strike or a stroke, moves both and is kept).
+
+    Distances are in hand sizes: the 90th percentile of each hand's ``hand_size`` (a hand
+    pointing at the camera looks shorter), or a tenth of the image width without one.
+    Tracks without such frames come back unchanged.
+
+    Args:
+        tracks: the tracks as the tracker wrote them.
+
+    Returns:
+        New tracks; the input is not modified.
+    """
+    size = _hand_scale(tracks)
+    drop = _duplicates(tracks, size) | _jumps(tracks, size)
+    if not drop.any():
+        return tracks
+    points = tracks.points.copy()
+    confidence = tracks.confidence.copy()
+    hand_size = None if tracks.hand_size is None else tracks.hand_size.copy()
+    points[drop] = np.nan
+    confidence[drop] = np.nan
+    if hand_size is not None:
+        hand_size[drop] = np.nan
+    return dataclasses.replace(
+        tracks,
+        points=points,
+        confidence=confidence,
+        interpolated=tracks.interpolated & ~drop,
+        hand_size=hand_size,
+    )
+
+
+def _hand_scale(tracks: HandTracks) -> np.ndarray:
+    """(2,) size [px] of each hand seen flat (see :func:`clean_tracks`), else a tenth of the width."""
+    scale = np.full(2, _FALLBACK_HAND_FRACTION * tracks.width)
+    for h in range(2):
+        sizes = np.array([]) if tracks.hand_size is None else tracks.hand_size[:, h]
+        sizes = sizes[np.isfinite(sizes)]
+        if len(sizes):
+            scale[h] = np.percentile(sizes, _HAND_SIZE_PERCENTILE)
+    return scale
+
+
+def _duplicates(tracks: HandTracks, size: np.ndarray) -> np.ndarray:
+    """(n, 2) bool: the side that loses each frame where one hand is reported on both sides."""
+    centre = tracks.points.mean(axis=2)  # (n, hand, xy)
+    both = tracks.seen.all(axis=1)
+    apart = np.linalg.norm(tracks.points[:, 0] - tracks.points[:, 1], axis=-1).max(axis=-1)
+    twice = both & (apart < _DUPLICATE_HAND_SIZES * size.mean())
+    drop = np.zeros((tracks.n_frames, 2), dtype=bool)
+    alone = tracks.seen & ~twice[:, None]
+    for k in np.flatnonzero(twice):
+        cost = np.full(2, np.inf)
+        for h in range(2):
+            own = np.flatnonzero(alone[:, h])
+            if len(own):
+                j = own[np.argmin(np.abs(tracks.times[own] - tracks.times[k]))]
+                distance = np.linalg.norm(centre[k, h] - centre[j, h]) / size[h]
+                cost[h] = distance + _HAND_SPEED_SIZES_S * abs(tracks.times[j] - tracks.times[k])
+        if np.isinf(cost).all():
+            cost = -tracks.confidence[k]  # no track to follow: the surer detection stays
+        drop[k, int(np.argmax(cost))] = True
+    return drop
+
+
+def _jumps(tracks: HandTracks, size: np.ndarray) -> np.ndarray:
+    """(n, 2) bool: frames where the hand's grip vector lies a hand size off its neighbours' median."""
+    drop = np.zeros((tracks.n_frames, 2), dtype=bool)
+    for h in range(2):
+        seen = np.flatnonzero(tracks.seen[:, h])
+        times = tracks.times[seen]
+        low = np.searchsorted(times, times - _JUMP_WINDOW_S, side="left")
+        high = np.searchsorted(times, times + _JUMP_WINDOW_S, side="right")
+        grip = tracks.points[seen, h, 1] - tracks.points[seen, h, 0]  # (m, xy)
+        for i, k in enumerate(seen):
+            if high[i] - low[i] < 3:  # too few neighbours to tell a jump from motion
+                continue
+            off = np.linalg.norm(grip[i] - np.median(grip[low[i] : high[i]], axis=0))
+            drop[k, h] = off > _JUMP_HAND_SIZES * size[h]
+    return drop
 
 
 def load_hands_json(path: str | os.PathLike[str]) -> HandTracks:

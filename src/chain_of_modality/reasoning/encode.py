@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from chain_of_modality.hands.features import ApertureChange, HandMotion, aperture_changes, hand_motion
-from chain_of_modality.hands.tracks import HANDS, HandTracks
+from chain_of_modality.hands.tracks import HANDS, HandTracks, clean_tracks
 from chain_of_modality.reasoning.config import FrameSelection
 from chain_of_modality.signals.events import ForceEvent
 from chain_of_modality.signals.force import ForceSignal
@@ -360,7 +360,8 @@ def hints_text(
     hand = None
     if tracks is not None:
         scale = (size or (tracks.width, tracks.height))[0] / tracks.width
-        motions = [hand_motion(tracks, side) for side in HANDS]
+        readable = clean_tracks(tracks)  # a real tracker's duplicates and jumping tips are not motion
+        motions = [hand_motion(readable, side) for side in HANDS]
         hand = _grip_hints(motions, scale)
         if events is not None:
             hand += "\n" + _event_motion_hints(motions, events, scale)

@@ -1,7 +1,8 @@
 """One hand's kinematics as the built-in reasoner reads them, and the grip spans every rule builds on.
 
-A :class:`HandTrace` is a hand's fingertip tracks on the frame clock, short tracker dropouts filled
-and jitter smoothed away; the helpers here (runs of a mask, usable apertures, the open hand's
+A :class:`HandTrace` is a hand's fingertip tracks on the frame clock, a real tracker's single-frame
+errors dropped (:func:`~chain_of_modality.hands.tracks.clean_tracks`), short dropouts filled and
+jitter smoothed away; the helpers here (runs of a mask, usable apertures, the open hand's
 span, grip spans) are shared by the grip, twist and stroke analyses.
 """
 
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chain_of_modality.hands.features import hand_motion, smooth
-from chain_of_modality.hands.tracks import HANDS, HandTracks, fill_gaps
+from chain_of_modality.hands.tracks import HANDS, HandTracks, clean_tracks, fill_gaps
 
 _SMOOTHING_S = 0.1  # [s] fingertip smoothing: tracker jitter is faster than any hand action
 MAX_GAP_S = 0.5  # [s] tracker dropouts shorter than this are interpolated over
@@ -81,7 +82,7 @@ class HandTrace:
 
 def hand_traces(tracks: HandTracks) -> dict[str, HandTrace]:
     """The :class:`HandTrace` of each hand."""
-    filled = fill_gaps(tracks, MAX_GAP_S)
+    filled = fill_gaps(clean_tracks(tracks), MAX_GAP_S)
     traces = {}
     for h, side in enumerate(HANDS):
         motion = hand_motion(filled, side, smoothing_s=_SMOOTHING_S)
