@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from chain_of_modality.errors import DemoFormatError, SignalError
-from chain_of_modality.hands.tracks import HandTracks, fill_gaps, load_hands_json, save_hands_json
+from chain_of_modality.hands.tracks import (
+    HandTracks,
+    clean_tracks,
+    fill_gaps,
+    load_hands_json,
+    save_hands_json,
+)
 
 FPS = 30.0
 
@@ -208,3 +214,55 @@ def test_resample_linear_and_nearest():
     np.testing.assert_allclose(nearest.points[:, 0], tracks.points[::3, 0])
     with pytest.raises(SignalError, match="unknown method 'cubic'"):
         tracks.resample(10.0, 10, method="cubic")
+
+
+def _with_points(tracks, points):
+    return HandTracks(
+        fps=tracks.fps,
+        width=tracks.width,
+        height=tracks.height,
+        source=tracks.source,
+        times=tracks.times,
+        points=points,
+        confidence=np.where(np.isfinite(points[:, :, 0, 0]), 0.8, np.nan),
+        interpolated=tracks.interpolated,
+        hand_size=tracks.hand_size,
+    )
+
+
+def test_clean_tracks_drops_a_hand_reported_on_both_sides_from_the_side_it_does_not_continue():
+    tracks = make_tracks(n=40)
+    points = tracks.points.copy()
+    points[20:25, 1] = points[20:25, 0] + 3.0  # the left hand, reported as the right one as well
+    cleaned = clean_tracks(_with_points(tracks, points))
+    assert cleaned.seen[:, 0].all()
+    assert not cleaned.seen[20:25, 1].any() and cleaned.seen[:20, 1].all() and cleaned.seen[25:, 1].all()
+    np.testing.assert_array_equal(cleaned.points[:, 0], tracks.points[:, 0])
+    # The right hand reported twice, on the left too: this time the left side loses those frames.
+    points = tracks.points.copy()
+    points[20:25, 0] = points[20:25, 1] - 3.0
+    cleaned = clean_tracks(_with_points(tracks, points))
+    assert cleaned.seen[:, 1].all() and not cleaned.seen[20:25, 0].any()
+
+
+def test_clean_tracks_drops_a_tip_that_jumps_and_fill_gaps_bridges_it():
+    tracks = make_tracks(n=40)
+    points = tracks.points.copy()
+    points[15:17, 1, 0] += [150.0, 60.0]  # the right thumb tip, hidden, jumps to the hand's far edge
+    cleaned = clean_tracks(_with_points(tracks, points))
+    assert not cleaned.seen[15:17, 1].any()
+    assert cleaned.seen[:, 0].all() and cleaned.seen[:15, 1].all() and cleaned.seen[17:, 1].all()
+    bridged = fill_gaps(cleaned)
+    np.testing.assert_allclose(bridged.points[15:17, 1], tracks.points[15:17, 1], atol=1e-6)
+
+
+def test_clean_tracks_keeps_fast_motion_of_the_whole_hand_and_jitter():
+    # A strike: the whole hand swings down 40 px a frame and back up (both tips together), with
+    # 3 px of jitter on every tip: nothing to drop, the very tracks come back.
+    tracks = make_tracks(n=40)
+    points = tracks.points.copy()
+    swing = np.concatenate([np.zeros(10), 40.0 * np.arange(1, 11), 40.0 * np.arange(10, 0, -1), np.zeros(10)])
+    points[:, 0, :, 1] += swing[:, None]
+    points += np.random.default_rng(3).normal(0, 3.0, points.shape)
+    jittered = _with_points(tracks, points)
+    assert clean_tracks(jittered) is jittered
