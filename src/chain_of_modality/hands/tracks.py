@@ -28,7 +28,9 @@ DEFAULT_MAX_GAP_S = 0.2
 
 _DUPLICATE_HAND_SIZES = 0.5  # two "hands" whose tips all lie closer than this are one hand twice
 _HAND_SPEED_SIZES_S = 5.0  # [hand sizes / s] how far a hand plausibly moves while out of sight
-_JUMP_HAND_SIZES = 1.0  # a grip this far from its neighbours' median has jumped (an occluded tip)
+_JUMP_HAND_SIZES = (
+    0.5  # [hand sizes] a grip this far from its neighbours' median has jumped (an occluded tip)
+)
 _JUMP_WINDOW_S = 0.1  # [s] each side of a frame: the neighbours a tip is compared with
 _HAND_SIZE_PERCENTILE = 90.0  # a hand's size: as seen flat (it looks shorter pointing at the camera)
 _FALLBACK_HAND_FRACTION = 0.1  # without a hand size, a hand is taken as this share of the image width
@@ -310,7 +312,7 @@ def clean_tracks(tracks: HandTracks) -> HandTracks:
     - a **duplicate**: both sides seen with each tip within half a hand size of the other side's;
       the side whose own track (frames where the two are apart) passes nearer keeps it, the
       distance counted in hand sizes plus 5 hand sizes a second of time between;
-    - a **jump**: the grip (the thumb-to-middle vector) more than a hand size from the median of
+    - a **jump**: the grip (the thumb-to-middle vector) more than half a hand size from the median of
       its sightings within 0.1 s: one tip moved without the other (the whole hand moving fast,
       a strike or a stroke, moves both and is kept).
 
@@ -378,7 +380,7 @@ def _duplicates(tracks: HandTracks, size: np.ndarray) -> np.ndarray:
 
 
 def _jumps(tracks: HandTracks, size: np.ndarray) -> np.ndarray:
-    """(n, 2) bool: frames where the hand's grip vector lies a hand size off its neighbours' median."""
+    """(n, 2) bool: frames where the hand's grip vector lies half a hand size off its neighbours' median."""
     drop = np.zeros((tracks.n_frames, 2), dtype=bool)
     for h in range(2):
         seen = np.flatnonzero(tracks.seen[:, h])
