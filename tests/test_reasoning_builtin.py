@@ -577,3 +577,69 @@ def test_a_grasp_whose_object_stays_put_while_the_hand_moves_was_a_press(tmp_pat
     assert [(o.action_index, o.object) for o in named] == [(0, "eraser")]
     carried = _masked_demo(tmp_path / "b", [10] * 20 + [50] * 40)
     assert carries_seen(carried, hands, objects) == (hands, objects)
+
+
+def _degraded(tracks, seed):
+    """The tracks as a real tracker spoils them: jitter, one hand reported on both sides, tips
+    that jump for two frames (hidden behind the object), dropouts of up to a fifth of a second."""
+    import dataclasses
+
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    n = tracks.n_frames
+    points = tracks.points + rng.normal(0.0, 1.5, tracks.points.shape)
+    for _ in range(6):
+        k, h = rng.integers(0, n - 6), rng.integers(2)
+        points[k : k + 4, 1 - h] = points[k : k + 4, h] + 2.0
+    for _ in range(6):
+        k, h = rng.integers(0, n - 3), rng.integers(2)
+        points[k : k + 2, h, 0] += 0.12 * tracks.width
+    for _ in range(6):
+        k, h = rng.integers(0, n - 10), rng.integers(2)
+        points[k : k + rng.integers(3, 7), h] = np.nan
+    seen = np.isfinite(points).reshape(n, 2, 4).all(axis=2)
+    points[~seen] = np.nan
+    return dataclasses.replace(
+        tracks,
+        points=points,
+        confidence=np.where(seen, 0.8, np.nan),
+        interpolated=np.zeros((n, 2), dtype=bool),
+        hand_size=np.where(seen, tracks.hand_size, np.nan),
+    )
+
+
+@pytest.mark.parametrize("task", _TASKS)
+def test_plan_holds_on_tracks_spoilt_as_a_real_tracker_does(demos, task):
+    import dataclasses
+
+    truth = load_plan(demos[task] / "plan.json")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        demo = load_demo(demos[task])
+    with demo:
+        for seed in range(3):
+            spoilt = dataclasses.replace(demo, hands=_degraded(demo.hands, seed))
+            score = score_plans(BuiltinReasoner().analyze(spoilt).plan, truth, get_task(task).aliases)
+            assert score.accuracy == 1, f"seed {seed}:\n" + "\n".join(score.diff_lines())
+
+
+def test_plan_from_mediapipe_tracks_of_a_rendered_demo(tmp_path):
+    """A real MediaPipe run (tests/data/mediapipe-tracks/README.md): the striking hand is only ever
+    seen as the other hand reported twice; the beat and its hand still come out right."""
+    import dataclasses
+    from pathlib import Path
+
+    from chain_of_modality.hands import load_hands_json
+
+    path = generate_demo("play_drum", tmp_path / "drum", seed=102)
+    tracks = load_hands_json(
+        Path(__file__).parent / "data" / "mediapipe-tracks" / "play_drum-0102.hands.json"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        demo = load_demo(path)
+    with demo:
+        plan = BuiltinReasoner().analyze(dataclasses.replace(demo, hands=tracks)).plan
+    score = score_plans(plan, load_plan(path / "plan.json"), get_task("play_drum").aliases)
+    assert score.accuracy == 1, "\n".join(score.diff_lines())
