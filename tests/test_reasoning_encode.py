@@ -172,3 +172,22 @@ def test_hints_say_what_the_tools_detect_in_each_modality():
 def test_force_text_is_the_whole_table():
     signal = ForceSignal(np.linspace(0, 1, 45), 30.0, "emg")
     assert force_text(signal, 10.0) == force_table(force_series(signal, 10.0))
+
+
+def test_hints_on_mediapipe_tracks_leave_out_a_hand_reported_twice():
+    """In this real MediaPipe run the right hand is only ever the left one reported a second time
+    (tests/data/mediapipe-tracks/README.md): the hints give that phantom no grip changes."""
+    import dataclasses
+    from pathlib import Path
+
+    from chain_of_modality.hands import load_hands_json
+
+    tracks = load_hands_json(
+        Path(__file__).parent / "data" / "mediapipe-tracks" / "play_drum-0102.hands.json"
+    )
+    points, confidence = tracks.points.copy(), tracks.confidence.copy()
+    points[:, 1], confidence[:, 1] = np.nan, np.nan
+    left_only = dataclasses.replace(tracks, points=points, confidence=confidence)
+    hints = hints_text(None, tracks).hand
+    assert "left grip" in hints and "right grip" not in hints
+    assert hints == hints_text(None, left_only).hand
