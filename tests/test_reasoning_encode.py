@@ -174,20 +174,26 @@ def test_force_text_is_the_whole_table():
     assert force_text(signal, 10.0) == force_table(force_series(signal, 10.0))
 
 
-def test_hints_on_mediapipe_tracks_leave_out_a_hand_reported_twice():
-    """In this real MediaPipe run the right hand is only ever the left one reported a second time
-    (tests/data/mediapipe-tracks/README.md): the hints give that phantom no grip changes."""
-    import dataclasses
-    from pathlib import Path
-
-    from chain_of_modality.hands import load_hands_json
-
-    tracks = load_hands_json(
-        Path(__file__).parent / "data" / "mediapipe-tracks" / "play_drum-0102.hands.json"
+def test_hints_leave_out_a_hand_reported_twice():
+    """MediaPipe reports a hand on both sides at once: the phantom copy gets no grip changes."""
+    n = 60
+    times = np.arange(n) / 30.0
+    aperture = np.interp(np.arange(n), [0, 20, 30, n - 1], [60.0, 60.0, 15.0, 15.0])
+    points = np.full((n, 2, 2, 2), np.nan)
+    points[:, 0, 0] = [200.0, 300.0]
+    points[:, 0, 1, 0], points[:, 0, 1, 1] = 200.0 + aperture, 300.0
+    points[10:40, 1] = points[10:40, 0] + 2.0  # the left hand, reported as the right one too
+    seen = np.isfinite(points[:, :, 0, 0])
+    tracks = HandTracks(
+        fps=30.0,
+        width=640,
+        height=480,
+        source="mediapipe",
+        times=times,
+        points=points,
+        confidence=np.where(seen, 0.9, np.nan),
+        interpolated=np.zeros((n, 2), dtype=bool),
+        hand_size=np.where(seen, 70.0, np.nan),
     )
-    points, confidence = tracks.points.copy(), tracks.confidence.copy()
-    points[:, 1], confidence[:, 1] = np.nan, np.nan
-    left_only = dataclasses.replace(tracks, points=points, confidence=confidence)
     hints = hints_text(None, tracks).hand
-    assert "left grip" in hints and "right grip" not in hints
-    assert hints == hints_text(None, left_only).hand
+    assert "left grip closes" in hints and "right grip" not in hints
