@@ -70,3 +70,13 @@ def test_extra_detections_keep_the_two_most_consistent_with_the_tracks():
     sides = assigner.assign(11, [hand(440, 300, 0.9), hand(161, 300, 0.1), hand(520, 300, 0.9)])
     assert sides == [RIGHT, LEFT, None]
     assert assigner.crowded_frames == 2
+
+
+def test_a_third_hand_gets_no_side_and_the_two_that_fit_are_kept():
+    # MediaPipe's video mode can report a hand twice (tracked, and found again by its palm detector).
+    assigner = SideAssigner(fps=30)
+    assert assigner.assign(0, [hand(100, 300, 0.1), hand(500, 300, 0.9)]) == [LEFT, RIGHT]
+    sides = assigner.assign(1, [hand(503, 300, 0.9), hand(300, 100, 0.5), hand(102, 301, 0.1)])
+    assert sides == [RIGHT, None, LEFT]
+    # The dropped one left no trace: the next frame's hands still fit the sides they had.
+    assert assigner.assign(2, [hand(104, 302, 0.5), hand(505, 300, 0.5)]) == [LEFT, RIGHT]
