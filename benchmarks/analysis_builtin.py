@@ -114,7 +114,8 @@ def _load(path: Path, kind: str) -> MultimodalDemo:
 def _demo(task: str, out: Path, seed: int, noise: str) -> Path:
     path = out / demo_folder_name(task, seed)
     if not (path / "demo.json").is_file():
-        generate_demo(task, path, seed=seed, options=SynthOptions(noise=noise))
+        # hands.json holds the simulated tracks; MediaPipe's tracks of the video are cached beside them.
+        generate_demo(task, path, seed=seed, options=SynthOptions(noise=noise, tracks="simulated"))
     return path
 
 

@@ -632,7 +632,7 @@ def test_plan_from_mediapipe_tracks_of_a_rendered_demo(tmp_path):
 
     from chain_of_modality.hands import load_hands_json
 
-    path = generate_demo("play_drum", tmp_path / "drum", seed=102)
+    path = generate_demo("play_drum", tmp_path / "drum", seed=102, options=SynthOptions(tracks="simulated"))
     tracks = load_hands_json(
         Path(__file__).parent / "data" / "mediapipe-tracks" / "play_drum-0102.hands.json"
     )
