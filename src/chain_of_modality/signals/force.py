@@ -16,16 +16,10 @@ from chain_of_modality.signals._span import true_runs
 ForceKind = Literal["emg", "audio"]
 FORCE_KINDS: tuple[ForceKind, ...] = ("emg", "audio")
 
-# EMG without calibration: full force is the level that only the strongest 1 % of frames exceed
-# (a robust maximum, immune to a few artefact frames), the level being the running mean over
-# LEVEL_WINDOW_S that a contraction's tier is read by, so that the strongest contraction held reads
-# about 1 (firm) rather than the onset bursts over it ...
+# A recording's strongest held level is the level that only the strongest 1 % of frames exceed (a
+# robust maximum, immune to a few artefact frames), the level being the running mean over
+# LEVEL_WINDOW_S that a contraction's tier is read by.
 _ROBUST_MAX_PERCENTILE = 99.0
-# ... but at least this many noise floors above the floor [multiples of the floor]. A real fist
-# reaches 13-67 floors on the Myo (8-bit; mean over channels) and rest 1-4 (the development
-# recordings), so a recording with no contraction at all stays low instead of having its own noise
-# stretched to full force.
-_MIN_FULL_SCALE = 10.0
 # Full force is the mean activation over the plateau of a calibration squeeze: its longest run
 # above _SQUEEZE_SHARE of its strongest held level, without the onset burst and release.
 _SQUEEZE_SHARE = 0.5
@@ -76,12 +70,19 @@ class ForceSignal:
         kind: which sensor the force comes from.
         onsets: audio only: fine-hop onset strength and loudness for hit detection; None otherwise
             (hits are then found on the frame values alone, less precisely).
+        full_scale: EMG only: the activation [noise floors] that force 1 means, so that contractions
+            are judged in the device's noise floors; None: ``PRIOR_FULL_SCALE``.
+        calibrated: EMG only: whether full force comes from a calibration recording (a maximal
+            squeeze: tiers are fractions of it) or, False, from the armband's prior (what a firm fist
+            reaches: tiers are estimates).
     """
 
     values: np.ndarray
     fps: float
     kind: ForceKind
     onsets: OnsetEnvelope | None = None
+    full_scale: float | None = None
+    calibrated: bool = True
 
     def __post_init__(self) -> None:
         values = np.asarray(self.values, dtype=np.float64)
@@ -92,6 +93,8 @@ class ForceSignal:
         if self.kind not in FORCE_KINDS:
             raise SignalError(f"ForceSignal kind must be one of {FORCE_KINDS}, got {self.kind!r}")
         object.__setattr__(self, "fps", require_positive(self.fps, "ForceSignal fps", "Hz"))
+        if self.full_scale is not None:
+            object.__setattr__(self, "full_scale", require_positive(self.full_scale, "EMG full scale", "floors"))
         object.__setattr__(self, "values", values)
 
     @property
@@ -116,10 +119,12 @@ def emg_force(
 
     Normalisation: with ``scale`` (a calibration: the activation held in a maximal squeeze,
     :func:`emg_full_scale`), force = activation / scale, so tiers mean fractions of full force; onset
-    bursts over it are clipped at 1. Without, ``scale`` is a robust maximum of this recording (the
-    99th percentile over frames of its one-second running mean), but never less than
-    ``_MIN_FULL_SCALE`` noise floors, so the strongest held contraction reads about 1, as the
-    paper's normalised signal does, and tiers are relative.
+    bursts over it are clipped at 1. Without, full force is the armband's prior,
+    :data:`~chain_of_modality.signals.emg.PRIOR_FULL_SCALE` noise floors (what a firm fist holds on
+    the Myo), and the signal is marked uncalibrated: a demo of gentle grasps reads light or medium
+    instead of having its strongest grasp stretched to full force. Only a recording that holds more
+    than the prior (the robust maximum of its one-second running mean) is read relative to that
+    maximum, so that its strongest grasps, harder than a firm fist, read firm and are not clipped.
 
     Args:
         samples: (n_samples, n_channels) raw EMG, any unit (Myo: 8 signed-byte channels at ~200 Hz).
@@ -130,7 +135,8 @@ def emg_force(
             :func:`emg_full_scale` of a maximum-voluntary-contraction recording of the same session.
 
     Returns:
-        ForceSignal of kind ``"emg"``, one value per frame in [0, 1].
+        ForceSignal of kind ``"emg"``, one value per frame in [0, 1], with its ``full_scale`` and
+        whether it is ``calibrated``.
 
     Raises:
         SignalError: NaN/inf samples, wrong shape, too short, too low a rate, flat EMG, bad ``fps``,
@@ -144,10 +150,12 @@ def emg_force(
     per_frame = np.interp(np.arange(frames) / fps, np.arange(len(activation)) / rate, activation)
     if scale is None:
         held = _emg.window_means(per_frame, fps)
-        full = max(float(np.percentile(held, _ROBUST_MAX_PERCENTILE)), _MIN_FULL_SCALE)
+        full = max(float(np.percentile(held, _ROBUST_MAX_PERCENTILE)), _emg.PRIOR_FULL_SCALE)
     else:
         full = require_positive(scale, "EMG scale", "noise floors")
-    return ForceSignal(np.clip(per_frame / full, 0.0, 1.0), fps, "emg")
+    return ForceSignal(
+        np.clip(per_frame / full, 0.0, 1.0), fps, "emg", full_scale=full, calibrated=scale is not None
+    )
 
 
 def emg_full_scale(samples: np.ndarray, rate: float, reference: np.ndarray | None = None) -> float:
