@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from chain_of_modality.signals._span import ForceEvent, true_runs
-from chain_of_modality.signals.emg import PRIOR_FULL_SCALE, held_level, plateau_level
+from chain_of_modality.signals.emg import held_level, plateau_level
 
-# The baseline a contraction rises from is this low percentile of the held activation over a
-# window of BASELINE_S [s] around each frame: it follows a baseline that shifts (electrode drift,
-# an arm that never fully relaxes, a posture held for a while) but not a grasp, which lasts much
-# less than the 90 % of the window that would lift it.
-_BASELINE_PERCENTILE = 10.0
-BASELINE_S = 20.0
+# The baseline a contraction rises from is the lowest held activation over the BASELINE_S [s]
+# before its onset, kept for the whole contraction: it follows a baseline that shifts (electrode
+# drift, a gain change, an arm that never fully relaxes, a posture held for a while) within a few
+# seconds, and a grasp of any length is judged against the rest before it.
+BASELINE_S = 1.0
 # A contraction is decided by absolute evidence, in noise floors (the activation's unit): its held
 # level (0.5 s running median, so spikes of a few samples and the burst of a release are out) must
 # reach ON_RATIO times the baseline's envelope (ratio of envelope over floor, i.e. activation + 1)
@@ -20,9 +19,13 @@ BASELINE_S = 20.0
 # recordings of the development sessions (10000-1, 10000-2, 12345-1) a fist holds 6.8-19 floors
 # over its baseline and at least 4.8 times its envelope; the rest-only files (0.txt), with their
 # small hand and posture movements, reach at most 3.1 floors and 2.7 times.
-_ON_RATIO = 3.0
-_ON_RISE = 2.0
+_ON_RATIO = 3.5
+_ON_RISE = 3.0
 _OFF_RATIO = 1.6
+# A contraction reaches its strong level within this long [s] of leaving the off level; a run that
+# does not is a baseline that stepped up (a gain change, a new posture), and the frames after its
+# start are judged again, against the baseline that follows the step.
+_MAX_RISE_S = 1.0
 # A dip shorter than this [s] inside a contraction (a regrip, a tremor, the envelope's ripple) does
 # not split it into two.
 MAX_DIP_S = 0.3
@@ -34,10 +37,15 @@ _BOUNDARY_SHARE = 0.25
 # presses and twists are held for longer.
 MIN_DURATION_S = 0.5
 
+NOISE_FREE_FULL_SCALE = 100.0
+"""Full scale [noise floors] of a force that comes from no sensor (a planned effort, a test's plateaus):
+with no noise floor of its own it is read as from an armband of this range, so that a force of
+a few percent is a contraction."""
+
 def detect_contractions(
     values: np.ndarray,
     fps: float,
-    full_scale: float = PRIOR_FULL_SCALE,
+    full_scale: float = NOISE_FREE_FULL_SCALE,
     *,
     min_duration_s: float = MIN_DURATION_S,
     max_dip_s: float = MAX_DIP_S,
@@ -45,8 +53,8 @@ def detect_contractions(
     """Periods of muscle contraction in a force signal from EMG.
 
     Steps: back to noise floors (``values * full_scale``); the held level (running median over
-    ``HELD_S``) and its moving baseline; runs that stay ``_OFF_RATIO`` times over the baseline's
-    envelope and somewhere reach ``_ON_RATIO`` times and ``_ON_RISE`` floors over it; merge runs
+    ``HELD_S``); runs that stay ``_OFF_RATIO`` times over the envelope of the baseline before
+    them and somewhere reach ``_ON_RATIO`` times and ``_ON_RISE`` floors over it; merge runs
     separated by a dip shorter than ``max_dip_s``; tighten each to where its rise stays above a
     quarter of its own median rise (splitting it where it falls back under for longer than
     ``max_dip_s``, as between two grips without full relaxation); drop those shorter than
@@ -64,17 +72,36 @@ def detect_contractions(
         Contractions in time order, each with start and end [s], peak force and the force held
         (:func:`chain_of_modality.signals.emg.plateau_level`), which sets its tier.
     """
-    from scipy.ndimage import percentile_filter
+    from scipy.ndimage import minimum_filter1d
 
     values = np.asarray(values, dtype=np.float64)
     held = held_level(values * full_scale, fps)
-    window = max(1, int(round(BASELINE_S * fps))) | 1
-    baseline = percentile_filter(held, _BASELINE_PERCENTILE, size=window, mode="nearest")
-    ratio = (held + 1.0) / (baseline + 1.0)
-    rise = held - baseline
-    strong = (ratio >= _ON_RATIO) & (rise >= _ON_RISE)
+    window = max(1, int(round(BASELINE_S * fps)))
+    max_rise = max(1, int(round(_MAX_RISE_S * fps)))
+    # The minimum over the window ending at each frame.
+    before = minimum_filter1d(held, window, mode="nearest", origin=(window - 1) // 2)
+    rise = np.zeros_like(held)
+    strong = np.zeros(len(held), dtype=bool)
+    candidates = []
+    start = 0
+    while start < len(held):
+        base = before[start]
+        if held[start] + 1.0 < _OFF_RATIO * (base + 1.0):
+            start += 1
+            continue
+        end = start + 1
+        while end < len(held) and held[end] + 1.0 >= _OFF_RATIO * (base + 1.0):
+            end += 1
+        run_rise = held[start:end] - base
+        run_strong = (held[start:end] + 1.0 >= _ON_RATIO * (base + 1.0)) & (run_rise >= _ON_RISE)
+        if not run_strong[:max_rise].any():
+            start += 1  # a baseline that rose: judge the next frame against its own
+            continue
+        rise[start:end], strong[start:end] = run_rise, run_strong
+        candidates.append((start, end))
+        start = end
     max_dip = int(np.ceil(max_dip_s * fps - 1e-9))
-    runs = _merge_short_gaps([(a, b) for a, b in true_runs(ratio >= _OFF_RATIO) if strong[a:b].any()], max_dip)
+    runs = _merge_short_gaps(candidates, max_dip)
     runs = [
         (a + start, a + end)
         for a, b in runs

@@ -153,8 +153,7 @@ PRIOR_FULL_SCALE = 10.0
 
 The median plateau (10.1) of the 18 fists of the development sessions (10000-1, 10000-2, 12345-1;
 quartiles 8.4-15.8):
-``benchmarks/emg_events.py --prior`` fits it. A force signal that does not say its full scale (a
-synthetic one) is read in this unit."""
+``benchmarks/emg_events.py --prior`` fits it."""
 
 HELD_S = 0.5
 """A force counts as held when it lasts this long [s]: longer than a contraction's onset burst."""

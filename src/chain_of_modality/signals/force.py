@@ -71,7 +71,8 @@ class ForceSignal:
         onsets: audio only: fine-hop onset strength and loudness for hit detection; None otherwise
             (hits are then found on the frame values alone, less precisely).
         full_scale: EMG only: the activation [noise floors] that force 1 means, so that contractions
-            are judged in the device's noise floors; None: ``PRIOR_FULL_SCALE``.
+            are judged in the device's noise floors; None: a force from no sensor (see
+            :data:`~chain_of_modality.signals.contractions.NOISE_FREE_FULL_SCALE`).
         calibrated: EMG only: whether full force comes from a calibration recording (a maximal
             squeeze: tiers are fractions of it) or, False, from the armband's prior (what a firm fist
             reaches: tiers are estimates).
