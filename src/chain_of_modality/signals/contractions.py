@@ -15,13 +15,15 @@ BASELINE_S = 1.0
 # A contraction is decided by absolute evidence, in noise floors (the activation's unit): its held
 # level (0.5 s running median, so spikes of a few samples and the burst of a release are out) must
 # reach ON_RATIO times the baseline's envelope (ratio of envelope over floor, i.e. activation + 1)
-# and rise ON_RISE floors over it; it lasts while it stays OFF_RATIO times over. On the Myo
+# and rise ON_RISE floors over it; it lasts while it stays OFF_RATIO times and OFF_RISE floors over
+# (the floors keep a baseline near 0, as at the start of a recording, from leaving it in the noise). On the Myo
 # recordings of the development sessions (10000-1, 10000-2, 12345-1) a fist holds 6.8-19 floors
 # over its baseline and at least 4.8 times its envelope; the rest-only files (0.txt), with their
 # small hand and posture movements, reach at most 3.1 floors and 2.7 times.
 _ON_RATIO = 3.5
 _ON_RISE = 3.0
 _OFF_RATIO = 1.6
+_OFF_RISE = 1.0
 # A contraction reaches its strong level within this long [s] of leaving the off level; a run that
 # does not is a baseline that stepped up (a gain change, a new posture), and the frames after its
 # start are judged again, against the baseline that follows the step.
@@ -53,8 +55,8 @@ def detect_contractions(
     """Periods of muscle contraction in a force signal from EMG.
 
     Steps: back to noise floors (``values * full_scale``); the held level (running median over
-    ``HELD_S``); runs that stay ``_OFF_RATIO`` times over the envelope of the baseline before
-    them and somewhere reach ``_ON_RATIO`` times and ``_ON_RISE`` floors over it; merge runs
+    ``HELD_S``); runs that stay ``_OFF_RATIO`` times (and ``_OFF_RISE`` floors) over the envelope of
+    the baseline before them and, within ``_MAX_RISE_S``, reach ``_ON_RATIO`` times and ``_ON_RISE`` floors over it; merge runs
     separated by a dip shorter than ``max_dip_s``; tighten each to where its rise stays above a
     quarter of its own median rise (splitting it where it falls back under for longer than
     ``max_dip_s``, as between two grips without full relaxation); drop those shorter than
@@ -85,12 +87,12 @@ def detect_contractions(
     candidates = []
     start = 0
     while start < len(held):
-        base = before[start]
-        if held[start] + 1.0 < _OFF_RATIO * (base + 1.0):
+        off = max(_OFF_RATIO * (before[start] + 1.0) - 1.0, before[start] + _OFF_RISE)
+        if held[start] < off:
             start += 1
             continue
-        end = start + 1
-        while end < len(held) and held[end] + 1.0 >= _OFF_RATIO * (base + 1.0):
+        base, end = before[start], start + 1
+        while end < len(held) and held[end] >= off:
             end += 1
         run_rise = held[start:end] - base
         run_strong = (held[start:end] + 1.0 >= _ON_RATIO * (base + 1.0)) & (run_rise >= _ON_RISE)
