@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from chain_of_modality.errors import SignalError
-from chain_of_modality.signals import detect_force_events, emg_force, emg_full_scale
+from chain_of_modality.signals import LIGHT_BELOW, detect_force_events, emg_force, emg_full_scale
+from chain_of_modality.signals.emg import PRIOR_FULL_SCALE
 
 MYO = Path(__file__).parent / "data" / "myo-emg"
 MYO_RATE = 200.0
@@ -93,13 +94,17 @@ def test_contractions_end_when_the_person_relaxes_not_at_the_next_grip():
     assert events[1].start > offsets[0] + 4.0, events[1]
 
 
-def test_rest_recording_gives_at_most_one_event():
-    samples, labels = read_myo(MYO / "10000-1/0.txt")
+@pytest.mark.parametrize("name", ["10000-1/0.txt", "12345-1/0.txt"])
+def test_rest_recordings_give_no_event(name):
+    # 12345-1/0.txt holds small hand movements and a posture held for seconds (up to 3.5 noise
+    # floors held): activity at rest, not applied force.
+    samples, labels = read_myo(MYO / name)
     assert not labels.any()
     force = emg_force(samples, MYO_RATE, FPS)
-    assert len(detect_force_events(force)) <= 1
-    # Without contractions nothing is stretched to full force.
-    assert np.median(force.values) < 0.1
+    assert detect_force_events(force) == []
+    # Without contractions nothing is stretched to full force; without calibration it says so.
+    assert np.percentile(force.values, 95) < LIGHT_BELOW
+    assert not force.calibrated and force.full_scale == PRIOR_FULL_SCALE
 
 
 def test_flexion_recording_gives_its_six_contractions():
@@ -134,12 +139,14 @@ def synthetic_emg(
     gain_change_at_s: float | None = None,
     dips: list[tuple[float, float]] = (),
     spikes: int = 0,
+    tone: float = 0.0,
 ) -> np.ndarray:
     """Surface EMG model: Gaussian carrier times an activation, per channel with its own gain.
 
     ``contractions`` are (start [s], end [s], level in multiples of the noise); ``dips`` are
     (start, end) spans where the activation drops to a tenth; ``drift`` is the amplitude of a slow
-    baseline wander plus DC offset, in noise units; ``spikes`` single-sample electrode pops of 127.
+    baseline wander plus DC offset, in noise units; ``spikes`` single-sample electrode pops of 127;
+    ``tone`` the activation the arm keeps between contractions (it never fully relaxes).
     """
     n = int(duration_s * SYNTH_RATE)
     t = np.arange(n) / SYNTH_RATE
@@ -148,6 +155,7 @@ def synthetic_emg(
         activation[(t >= start) & (t < end)] = level
     for start, end in dips:
         activation[(t >= start) & (t < end)] *= 0.1
+    activation = np.maximum(activation, tone)
     gains = rng.uniform(0.3, 1.0, n_channels)
     noise_sd = rng.uniform(0.8, 1.5, n_channels)
     carrier = rng.standard_normal((n, n_channels))
@@ -218,6 +226,35 @@ def test_light_and_firm_contractions_get_their_tiers_with_a_calibration():
     demo = synthetic_emg(rng, [(2.0, 4.0, 8.0), (6.0, 8.0, 20.0), (10.0, 12.0, 38.0)], duration_s=14.0)
     force = emg_force(demo, SYNTH_RATE, FPS, scale=emg_full_scale(mvc, SYNTH_RATE))
     assert [e.tier for e in detect_force_events(force)] == ["light", "medium", "firm"]
+
+
+def test_a_dead_and_a_noisy_channel_keep_every_contraction():
+    samples = synthetic_emg(np.random.default_rng(12), CONTRACTIONS)
+    samples[:, 0] = 0.0
+    samples[:, 1] += 20.0 * np.random.default_rng(13).standard_normal(len(samples))
+    assert_matches_truth(events_of(samples), CONTRACTIONS)
+
+
+def test_motion_artefacts_of_a_few_samples_are_not_contractions():
+    samples = synthetic_emg(np.random.default_rng(14), [], duration_s=20.0)
+    for at in np.random.default_rng(15).integers(0, len(samples) - 5, 20):
+        samples[at : at + 4, :3] = 127.0
+    assert events_of(samples) == []
+
+
+def test_an_arm_that_never_relaxes_keeps_its_grips_apart():
+    samples = synthetic_emg(np.random.default_rng(16), CONTRACTIONS, tone=2.0)
+    assert_matches_truth(events_of(samples), CONTRACTIONS)
+
+
+def test_without_calibration_gentle_grips_are_not_read_as_firm():
+    """The strongest grip of a gentle demo is not stretched to full force: the prior sets it."""
+    gentle = [(start, end, 5.0) for start, end, _ in CONTRACTIONS]
+    force = emg_force(synthetic_emg(np.random.default_rng(17), gentle), SYNTH_RATE, FPS)
+    events = detect_force_events(force)
+    assert len(events) == len(gentle)
+    assert not force.calibrated
+    assert all(e.tier != "firm" for e in events), [e.strength for e in events]
 
 
 def test_rest_only_synthetic_recording_has_no_event():

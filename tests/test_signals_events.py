@@ -53,8 +53,8 @@ def test_noise_free_plateaus_give_their_spans_and_tiers():
 
 
 def test_minimum_duration_is_an_option():
-    events = detect_force_events(plateau_signal(), min_duration_s=0.1)
-    assert [e.tier for e in events] == ["light", "medium", "firm", "firm"]
+    events = detect_force_events(plateau_signal(), min_duration_s=1.2)
+    assert [e.tier for e in events] == ["light", "firm"]
 
 
 @pytest.mark.parametrize(

@@ -14,10 +14,14 @@ _HIGHPASS_HZ = 20.0
 # Low-pass corner [Hz] of the linear envelope: muscle force follows EMG like a low-pass of a few Hz
 # (the twitch dynamics), so this keeps what force does and smooths the stochastic EMG carrier.
 _ENVELOPE_LOWPASS_HZ = 4.0
-# Electrode pops and cable knocks are spikes of one or a few samples, far above the EMG: a running
-# median of the rectified signal over this span [s] removes them, while it only rescales the dense
-# EMG carrier (uniformly, so the ratio to the noise floor below is unchanged).
-_SPIKE_SPAN_S = 0.025
+# Electrode pops, cable knocks and motion artefacts are spikes of one or a few samples, far above
+# the EMG. Before filtering (whose ringing would spread them), a sample further than _SPIKE_MADS
+# robust spreads from the running median over _SPIKE_SPAN_S [s] around it is replaced by that
+# median (a Hampel filter: the spread is local, so the dense EMG of a contraction passes); then a
+# running median of the rectified signal over the same span removes what is left, while it only
+# rescales the dense EMG carrier (uniformly, so the ratio to the noise floor below is unchanged).
+_SPIKE_SPAN_S = 0.05
+_SPIKE_MADS = 6.0
 # Butterworth order of each filter; run forward and backward (zero phase, so onsets are not delayed).
 _FILTER_ORDER = 2
 # The lowest rate [Hz] at which the high-pass is meaningful (its corner well under Nyquist).
@@ -51,15 +55,26 @@ def emg_envelope(samples: np.ndarray, rate: float) -> np.ndarray:
     from scipy import ndimage, signal
 
     raw = _checked_samples(samples, rate)
+    span = 2 * int(round(_SPIKE_SPAN_S * rate / 2)) + 1
+    raw = _despiked(raw, span)
     highpass = signal.butter(_FILTER_ORDER, _HIGHPASS_HZ, btype="highpass", fs=rate, output="sos")
     lowpass = signal.butter(_FILTER_ORDER, _ENVELOPE_LOWPASS_HZ, btype="lowpass", fs=rate, output="sos")
     rectified = np.abs(signal.sosfiltfilt(highpass, raw, axis=0))
-    span = 2 * int(round(_SPIKE_SPAN_S * rate / 2)) + 1
     rectified = ndimage.median_filter(rectified, size=(span, 1), mode="nearest")
     envelope = np.maximum(signal.sosfiltfilt(lowpass, rectified, axis=0), 0.0)
     if not envelope.any():
         raise SignalError("EMG is flat on every channel (no activity at all): check the sensor and its file")
     return envelope
+
+
+def _despiked(raw: np.ndarray, span: int) -> np.ndarray:
+    """``raw`` with the samples far out of their running median's spread replaced by that median."""
+    from scipy import ndimage
+
+    median = ndimage.median_filter(raw, size=(span, 1), mode="nearest")
+    deviation = np.abs(raw - median)
+    spread = 1.4826 * ndimage.median_filter(deviation, size=(span, 1), mode="nearest")
+    return np.where(deviation > _SPIKE_MADS * spread + 1e-9, median, raw)
 
 
 def emg_activation(samples: np.ndarray, rate: float, floors: np.ndarray | None = None) -> np.ndarray:
