@@ -113,7 +113,8 @@ def print_group(name: str, scores: list[FileScore]) -> None:
         exact = sum(s.found == s.true for s in group)
         errors = np.concatenate([s.errors for s in group])
         error = f"{np.median(np.abs(errors)):.3f} s" if len(errors) else "-"
-        print(f"{label:<20}{len(group):>6}{f'{exact}/{len(group)} ({exact / len(group):.0%})':>13}{error:>23}{'':>13}")
+        counted = f"{exact}/{len(group)} ({exact / len(group):.0%})"
+        print(f"{label:<20}{len(group):>6}{counted:>13}{error:>23}")
     moving = [s for s in scores if s.gesture != 0]
     if moving:
         exact = sum(s.found == s.true for s in moving)

@@ -12,14 +12,17 @@ from chain_of_modality.signals.emg import held_level, plateau_level
 # drift, a gain change, an arm that never fully relaxes, a posture held for a while) within a few
 # seconds, and a grasp of any length is judged against the rest before it.
 BASELINE_S = 1.0
-# A contraction is decided by absolute evidence, in noise floors (the activation's unit): its held
-# level (0.5 s running median, so spikes of a few samples and the burst of a release are out) must
-# reach ON_RATIO times the baseline's envelope (ratio of envelope over floor, i.e. activation + 1)
-# and rise ON_RISE floors over it; it lasts while it stays OFF_RATIO times and OFF_RISE floors over
-# (the floors keep a baseline near 0, as at the start of a recording, from leaving it in the noise). On the Myo
-# recordings of the development sessions (10000-1, 10000-2, 12345-1) a fist holds 6.8-19 floors
-# over its baseline and at least 4.8 times its envelope; the rest-only files (0.txt), with their
-# small hand and posture movements, reach at most 3.1 floors and 2.7 times.
+# A contraction is decided by absolute evidence, in noise floors (the activation's unit), never by
+# the recording's strongest: its held level (0.5 s running median, so spikes of a few samples and
+# the burst of a release are out) must reach ON_RATIO times the envelope of the baseline (envelope
+# over floor, i.e. activation + 1) and rise ON_RISE floors over it; it lasts while it stays
+# OFF_RATIO times and OFF_RISE floors over (the floors keep a baseline near 0, as at the start of a
+# recording, from leaving it in the noise). On the development sessions (10000-1, 10000-2,
+# 12345-1) a fist holds at least 4.8 times its baseline's envelope; in the rest-only file 12345-1
+# 0.txt a posture held for 5 s reaches 2.8 times (3.5 floors) and a brief movement 3.2 times (5
+# floors), so that with ON_RATIO at 3.0 that file has events. The price: a light grip under about
+# a third of a firm fist is not told from such movements (on the synthetic armband at medium
+# noise, 25 of 96 contractions of mixed tiers are missed, all of them light).
 _ON_RATIO = 3.5
 _ON_RISE = 3.0
 _OFF_RATIO = 1.6
@@ -44,6 +47,7 @@ NOISE_FREE_FULL_SCALE = 100.0
 with no noise floor of its own it is read as from an armband of this range, so that a force of
 a few percent is a contraction."""
 
+
 def detect_contractions(
     values: np.ndarray,
     fps: float,
@@ -56,7 +60,8 @@ def detect_contractions(
 
     Steps: back to noise floors (``values * full_scale``); the held level (running median over
     ``HELD_S``); runs that stay ``_OFF_RATIO`` times (and ``_OFF_RISE`` floors) over the envelope of
-    the baseline before them and, within ``_MAX_RISE_S``, reach ``_ON_RATIO`` times and ``_ON_RISE`` floors over it; merge runs
+    the baseline before them and, within ``_MAX_RISE_S``, reach ``_ON_RATIO`` times and
+    ``_ON_RISE`` floors over it; merge runs
     separated by a dip shorter than ``max_dip_s``; tighten each to where its rise stays above a
     quarter of its own median rise (splitting it where it falls back under for longer than
     ``max_dip_s``, as between two grips without full relaxation); drop those shorter than

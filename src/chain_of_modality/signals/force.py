@@ -95,7 +95,8 @@ class ForceSignal:
             raise SignalError(f"ForceSignal kind must be one of {FORCE_KINDS}, got {self.kind!r}")
         object.__setattr__(self, "fps", require_positive(self.fps, "ForceSignal fps", "Hz"))
         if self.full_scale is not None:
-            object.__setattr__(self, "full_scale", require_positive(self.full_scale, "EMG full scale", "floors"))
+            full_scale = require_positive(self.full_scale, "EMG full scale", "floors")
+            object.__setattr__(self, "full_scale", full_scale)
         object.__setattr__(self, "values", values)
 
     @property
