@@ -7,11 +7,13 @@ import numpy as np
 from chain_of_modality.signals._span import ForceEvent, true_runs
 from chain_of_modality.signals.emg import held_level, plateau_level
 
-# The baseline a contraction rises from is the lowest held activation over the BASELINE_S [s]
-# before its onset, kept for the whole contraction: it follows a baseline that shifts (electrode
+# The baseline a contraction rises from is a low percentile (not the lowest: the first frames of a
+# recording dip under the rest, the filters' edge) of the held activation over the BASELINE_S [s]
+# before its onset (in the first second: over that second), kept for the whole contraction: it follows a baseline that shifts (electrode
 # drift, a gain change, an arm that never fully relaxes, a posture held for a while) within a few
 # seconds, and a grasp of any length is judged against the rest before it.
 BASELINE_S = 1.0
+_BASELINE_PERCENTILE = 20.0
 # A contraction is decided by absolute evidence, in noise floors (the activation's unit), never by
 # the recording's strongest: its held level (0.5 s running median, so spikes of a few samples and
 # the burst of a release are out) must reach ON_RATIO times the envelope of the baseline (envelope
@@ -79,14 +81,18 @@ def detect_contractions(
         Contractions in time order, each with start and end [s], peak force and the force held
         (:func:`chain_of_modality.signals.emg.plateau_level`), which sets its tier.
     """
-    from scipy.ndimage import minimum_filter1d
+    from scipy.ndimage import percentile_filter
 
     values = np.asarray(values, dtype=np.float64)
     held = held_level(values * full_scale, fps)
     window = max(1, int(round(BASELINE_S * fps)))
     max_rise = max(1, int(round(_MAX_RISE_S * fps)))
-    # The minimum over the window ending at each frame.
-    before = minimum_filter1d(held, window, mode="nearest", origin=(window - 1) // 2)
+    # The percentile over the window ending at each frame.
+    before = percentile_filter(
+        held, _BASELINE_PERCENTILE, size=window, mode="nearest", origin=(window - 1) // 2
+    )
+    # In the first window there is no second before: its frames share the first second's baseline.
+    before[: window - 1] = np.percentile(held[:window], _BASELINE_PERCENTILE)
     rise = np.zeros_like(held)
     strong = np.zeros(len(held), dtype=bool)
     candidates = []
