@@ -9,9 +9,10 @@ from chain_of_modality.signals.emg import held_level, plateau_level
 
 # The baseline a contraction rises from is a low percentile (not the lowest: the first frames of a
 # recording dip under the rest, the filters' edge) of the held activation over the BASELINE_S [s]
-# before its onset (in the first second: over that second), kept for the whole contraction: it follows a baseline that shifts (electrode
-# drift, a gain change, an arm that never fully relaxes, a posture held for a while) within a few
-# seconds, and a grasp of any length is judged against the rest before it.
+# before its onset (in the first second: over that second), kept for the whole contraction. It
+# follows a baseline that shifts (electrode drift, a gain change, an arm that never fully relaxes,
+# a posture held for a while) within a second or two, and a grasp of any length is judged against
+# the rest before it.
 BASELINE_S = 1.0
 _BASELINE_PERCENTILE = 20.0
 # A contraction is decided by absolute evidence, in noise floors (the activation's unit), never by
