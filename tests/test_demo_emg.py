@@ -7,6 +7,7 @@ import pytest
 
 from chain_of_modality.demo.emg import DEFAULT_RATE, EmgRecording, read_emg_csv, write_emg_csv
 from chain_of_modality.errors import DemoFormatError
+from chain_of_modality.signals import detect_force_events, emg_force
 
 
 @pytest.fixture
@@ -240,3 +241,50 @@ def test_header_disagreeing_with_the_lines_fails(tmp_path):
     path.write_text("a,b,c\n1,2\n3,4\n5,6\n")
     with pytest.raises(DemoFormatError, match="the header names 3 columns but most lines have 2 fields"):
         read_emg_csv(path, rate=100.0)
+
+
+# --- the malformed lines of real Myo files ------------------------------------------------------
+
+# Each kind of damage the real myo-readings files show, applied to one line of a real fist recording:
+# a field lost or doubled, an empty field, a trailing comma (an empty tenth field after the label),
+# a line cut short where the file ends.
+MYO_DAMAGE = {
+    "a field lost": lambda line: line.rsplit(",", 2)[0] + "," + line.rsplit(",", 1)[1],
+    "a field doubled": lambda line: line.split(",", 1)[0] + "," + line,
+    "an empty field": lambda line: ",".join(["", *line.split(",")[1:]]),
+    "a trailing comma": lambda line: line + ",",
+}
+
+
+@pytest.mark.parametrize("kind", list(MYO_DAMAGE))
+def test_real_myo_lines_damaged_are_counted_skipped_and_filled(myo_dir, tmp_path, kind):
+    lines = (myo_dir / "10000-1" / "7.txt").read_text().splitlines()
+    damaged_at = list(range(100, len(lines), 997))
+    for at in damaged_at:
+        lines[at] = MYO_DAMAGE[kind](lines[at])
+    path = tmp_path / "7.txt"
+    path.write_text("\r\n".join(lines) + "\r\n")  # Windows line ends, as some of the real files have
+    with pytest.warns(UserWarning, match=rf"skipped {len(damaged_at)} malformed of {len(lines)} lines"):
+        recording = read_emg_csv(path, channels=8, rate=200.0)
+    reference = myo_reference(myo_dir / "10000-1" / "7.txt")[:, :8]
+    good = np.ones(len(lines), dtype=bool)
+    good[damaged_at] = False
+    assert recording.skipped_lines == len(damaged_at) and recording.n_samples == len(lines)
+    np.testing.assert_array_equal(recording.samples[good], reference[good])
+    # A damaged line is filled between its neighbours, not taken from its shifted fields.
+    expected = (reference[np.array(damaged_at) - 1] + reference[np.array(damaged_at) + 1]) / 2
+    np.testing.assert_allclose(recording.samples[damaged_at], expected)
+    # The fist's six contractions are all still found, and nothing more.
+    assert len(detect_force_events(emg_force(recording.samples, recording.rate, 30.0))) == 6
+
+
+def test_real_myo_file_cut_mid_line_keeps_every_whole_line(myo_dir, tmp_path):
+    text = (myo_dir / "12345-1" / "7.txt").read_text()
+    whole = text.splitlines()
+    path = tmp_path / "7.txt"
+    path.write_text("\n".join(whole) + "\n" + whole[-1][:7])  # the recording stopped while writing
+    with pytest.warns(UserWarning, match=rf"skipped 1 malformed of {len(whole) + 1} lines \(first: line "):
+        recording = read_emg_csv(path, channels=8, rate=200.0)
+    np.testing.assert_array_equal(recording.samples[: len(whole)], myo_reference(myo_dir / "12345-1" / "7.txt")[:, :8])
+    # The cut line at the very end is filled from the last whole one.
+    np.testing.assert_array_equal(recording.samples[-1], recording.samples[-2])
