@@ -285,6 +285,7 @@ def test_real_myo_file_cut_mid_line_keeps_every_whole_line(myo_dir, tmp_path):
     path.write_text("\n".join(whole) + "\n" + whole[-1][:7])  # the recording stopped while writing
     with pytest.warns(UserWarning, match=rf"skipped 1 malformed of {len(whole) + 1} lines \(first: line "):
         recording = read_emg_csv(path, channels=8, rate=200.0)
-    np.testing.assert_array_equal(recording.samples[: len(whole)], myo_reference(myo_dir / "12345-1" / "7.txt")[:, :8])
+    reference = myo_reference(myo_dir / "12345-1" / "7.txt")[:, :8]
+    np.testing.assert_array_equal(recording.samples[: len(whole)], reference)
     # The cut line at the very end is filled from the last whole one.
     np.testing.assert_array_equal(recording.samples[-1], recording.samples[-2])
