@@ -125,6 +125,7 @@ def test_force_json_gives_one_object_a_file_with_the_six_fists(tmp_path):
         assert o["fps"] == 25.0
         assert 59 * 25 < o["n_frames"] < 61 * 25
         assert len(o["events"]) == 6
+        assert o["calibrated"] is False and o["scale"].startswith("uncalibrated: ")
         for event in o["events"]:
             assert set(event) == {"start", "end", "peak", "tier"}
             assert 0.0 <= event["peak"] <= 1.0 and event["start"] <= event["end"]
@@ -138,7 +139,15 @@ def test_force_plot_and_text_output(tmp_path):
     result = com("force", FIST, drums, "--rate", "200", "--channels", "8", "--plot", plot)
     assert result.returncode == 0, result.stderr
     assert f"{FIST}: emg" in result.stdout and f"{drums}: audio" in result.stdout
+    assert "force scale: uncalibrated: 1 is " in result.stdout and "; tiers are estimates" in result.stdout
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_force_on_a_real_rest_recording_finds_no_event():
+    rest = DATA / "myo-emg" / "12345-1" / "0.txt"
+    result = com("force", rest, "--rate", "200", "--channels", "8")
+    assert result.returncode == 0, result.stderr
+    assert f"{rest}: emg, 59.6 s, 0 force events" in result.stdout
 
 
 @pytest.mark.parametrize(
@@ -166,6 +175,7 @@ def test_inspect_describes_a_demo_and_draws_its_timeline(make_demo, tmp_path):
     assert "3.00 s" in result.stdout and "30 fps" in result.stdout
     assert "emg" in result.stdout and "200 Hz" in result.stdout
     assert "force (emg): 2 force events" in result.stdout
+    assert "force scale: uncalibrated: " in result.stdout  # the demo has no calibration (emg.scale)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     summary = json.loads(com("inspect", spec.path, "--json").stdout.splitlines()[-1])
     assert summary["n_frames"] == 90 and summary["fps"] == 30.0

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import re
+import shutil
 from pathlib import Path
 
 import pytest
@@ -34,12 +36,10 @@ def test_parts_sit_where_the_template_puts_them_and_text_runs_are_joined():
     assert parts == (TextPart("1 frames of the video (4x3 pixels):\n\nframe at t=0.00 s"), image)
 
 
-def test_every_template_is_used_by_some_prompt():
-    with load_demo(DEMO) as demo:
-        configs = [AnalysisConfig(strategy=s, hints=True) for s in STRATEGIES] + [
-            AnalysisConfig(chain="single")
-        ]
-        texts = "\n".join(
+def prompt_texts(folder: Path, configs) -> str:
+    """Every text part of every request the ``configs`` build for the demo in ``folder``."""
+    with load_demo(folder) as demo:
+        return "\n".join(
             part.text
             for config in configs
             for request in preview(demo, config).requests
@@ -47,14 +47,34 @@ def test_every_template_is_used_by_some_prompt():
             for part in message.parts
             if isinstance(part, TextPart)
         )
+
+
+def test_every_template_is_used_by_some_prompt():
+    configs = [AnalysisConfig(strategy=s, hints=True) for s in STRATEGIES] + [AnalysisConfig(chain="single")]
+    texts = prompt_texts(DEMO, configs)
     unused = []
     for name in template_names():
         # The template's fixed text up to its first blank must appear in some prompt.
         head = re.split(r"\$\{\w+\}", template(name).template)[0].strip().splitlines()
         if head and head[0] not in texts:
             unused.append(name)
-    # The sound templates are used by sound demos (tests/test_reasoning_contracts.py covers one).
-    assert set(unused) <= {"modality_force_audio", "modality_list_force_audio", "data_force_audio"}, unused
+    # The sound templates are used by sound demos (tests/test_reasoning_contracts.py covers one), the
+    # uncalibrated EMG's by a demo without calibration (the test below).
+    sound = {"modality_force_audio", "modality_list_force_audio", "data_force_audio"}
+    assert set(unused) <= sound | {"full_force_emg_uncalibrated"}, unused
+
+
+def test_the_prompt_says_whether_the_emg_force_is_calibrated(tmp_path):
+    uncalibrated = tmp_path / "demo"
+    shutil.copytree(DEMO, uncalibrated)
+    manifest = json.loads((uncalibrated / "demo.json").read_text())
+    del manifest["emg"]["scale"]
+    (uncalibrated / "demo.json").write_text(json.dumps(manifest))
+    configs = [AnalysisConfig(chain="single")]
+    assert fill("full_force_emg_calibrated") in prompt_texts(DEMO, configs)
+    texts = prompt_texts(uncalibrated, configs)
+    assert fill("full_force_emg_uncalibrated") in texts
+    assert fill("full_force_emg_calibrated") not in texts
 
 
 def test_the_skill_vocabulary_is_generated_from_the_skills():

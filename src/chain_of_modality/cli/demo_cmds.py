@@ -102,6 +102,8 @@ def force(
                         "file": str(path),
                         "fps": signal.fps,
                         "n_frames": len(signal.values),
+                        "calibrated": signal.calibrated,
+                        "scale": signal.scale_note,
                         "events": [
                             {
                                 "start": round(e.start, 3),
@@ -117,6 +119,7 @@ def force(
         else:
             duration = len(signal.values) / signal.fps
             stdout.print(f"[bold]{path}[/bold]: {file_kind}, {duration:.1f} s, {len(events)} force events")
+            stdout.print(f"  force scale: {signal.scale_note}", markup=False)
             for i, e in enumerate(events, 1):
                 stdout.print(
                     f"  {i:2d}. {e.start:7.2f}-{e.end:7.2f} s  peak {e.peak:.2f}  held {e.held:.2f}  {e.tier}"

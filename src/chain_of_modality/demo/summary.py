@@ -47,11 +47,12 @@ class HandsSummary:
 
 @dataclass(frozen=True)
 class ForceSummary:
-    """The force signal's events: how many of each tier, and their spans [s]."""
+    """The force signal's events: how many of each tier, their spans [s], and what force 1 means."""
 
     kind: str
     tiers: dict[str, int]
     spans: tuple[tuple[float, float], ...]
+    scale: str
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,7 @@ class DemoSummary:
                 f"  force ({self.force.kind}): {len(self.force.spans)} force events"
                 + (f" ({tiers})" if tiers else "")
             )
+            lines.append(f"  force scale: {self.force.scale}")
         if self.hands is not None:
             for side, seen, gap in zip(HANDS, self.hands.seen_fraction, self.hands.longest_gap, strict=True):
                 lines.append(f"  {side} hand: seen in {100 * seen:.0f}% of frames, longest gap {gap:.2f} s")
@@ -187,7 +189,8 @@ def _force_summary(demo: MultimodalDemo) -> ForceSummary | None:
         return None
     events = detect_force_events(signal)
     tiers = {tier: sum(e.tier == tier for e in events) for tier in TIERS}
-    return ForceSummary(signal.kind, tiers, tuple((round(e.start, 3), round(e.end, 3)) for e in events))
+    spans = tuple((round(e.start, 3), round(e.end, 3)) for e in events)
+    return ForceSummary(signal.kind, tiers, spans, signal.scale_note)
 
 
 def _emg_summary(demo: MultimodalDemo) -> EmgSummary | None:

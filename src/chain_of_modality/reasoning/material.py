@@ -47,6 +47,8 @@ class Material:
         frame_size: (width, height) [px] of the frames (also the pixels of ``hands``).
         hints: the signal tools' findings (both None without ``--hints``).
         mirrored: whether the video is mirrored.
+        force_calibrated: EMG: whether force 1 is the person's maximal squeeze (a calibration
+            recording) or, False, the armband's typical firm fist.
     """
 
     duration: float
@@ -59,6 +61,7 @@ class Material:
     frame_size: tuple[int, int]
     hints: Hints
     mirrored: bool = False
+    force_calibrated: bool = True
 
 
 def build_material(
@@ -108,6 +111,7 @@ def build_material(
         frame_size=frames.size,
         hints=hints,
         mirrored=mirrored,
+        force_calibrated=force is None or force.calibrated,
     )
 
 

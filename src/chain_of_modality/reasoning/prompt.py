@@ -231,7 +231,11 @@ class PromptBuilder:
         texts = []
         for modality in modalities:
             if modality == "force":
-                extra = {"db_range": f"{DEFAULT_DB_RANGE:g}"} if self.demo.force_kind == "audio" else {}
+                if self.demo.force_kind == "audio":
+                    extra = {"db_range": f"{DEFAULT_DB_RANGE:g}"}
+                else:
+                    scale = "calibrated" if self.demo.force_calibrated else "uncalibrated"
+                    extra = {"full_force": fill(f"full_force_emg_{scale}")}
                 texts.append(
                     fill(f"modality_{self._key(modality)}", step_s=step, per_row=per_row, **tiers, **extra)
                 )

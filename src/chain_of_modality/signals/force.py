@@ -100,6 +100,20 @@ class ForceSignal:
         object.__setattr__(self, "values", values)
 
     @property
+    def scale_note(self) -> str:
+        """What force 1 means, for reports: ``calibrated`` or ``uncalibrated (...)``; audio: ``relative``."""
+        if self.kind == "audio":
+            return "relative: 1 is the loudest moment"
+        if self.calibrated:
+            return "calibrated: 1 is the maximal squeeze of the calibration recording"
+        prior = f"what a firm fist holds on the Myo armband ({_emg.PRIOR_FULL_SCALE:.3g} noise floors)"
+        if self.full_scale is not None and self.full_scale > _emg.PRIOR_FULL_SCALE:
+            full = f"this recording's strongest hold ({self.full_scale:.3g} noise floors), more than {prior}"
+        else:
+            full = prior
+        return f"uncalibrated: 1 is {full}; tiers are estimates"
+
+    @property
     def times(self) -> np.ndarray:
         """(n_frames,) frame times [s]."""
         return np.arange(len(self.values)) / self.fps
