@@ -18,6 +18,7 @@ from chain_of_modality.synth.emg import (
     MYO_RATE,
     emg_csv_lines,
     emg_statistics,
+    fist_protocol_effort,
     synthesize_emg,
     write_emg_csv,
 )
@@ -46,23 +47,6 @@ TOLERANCES = {
 def real_fist(myo_dir, session):
     """(n, 8) EMG of a real fist recording (the ninth column, the gesture label, dropped)."""
     return np.loadtxt(myo_dir / session / "7.txt", delimiter=",", dtype=np.int64)[:, :8]
-
-
-def fist_protocol_effort(rng):
-    """(12000,) effort like the real protocol: 5 s rest, 5 s fist, six times, 60 s at 200 Hz.
-
-    The person reacts 0.2-0.45 s after each cue, closes the fist in 0.1 s to a firm 90 and
-    settles into a hold at half of that (0.8 s time constant), as the real envelopes show (an
-    onset peak 1.6-2.7 times the hold); the arm rests at the performance's rest effort.
-    """
-    t = np.arange(12000) / MYO_RATE
-    effort = np.zeros_like(t)
-    for k in range(6):
-        on = 5.0 + 10.0 * k + rng.uniform(0.2, 0.45)
-        off = 10.0 + 10.0 * k + rng.uniform(0.2, 0.45)
-        ramp = np.clip((t - on) / 0.1, 0, 1) * np.clip((off - t) / 0.1, 0, 1)
-        effort += ramp * (45.0 + 45.0 * np.exp(-np.clip(t - on, 0, None) / 0.8))
-    return np.maximum(effort, REST_EFFORT)
 
 
 def contraction_profile(rng, tiers, k=8):

@@ -39,6 +39,7 @@ from scipy import ndimage, signal
 
 from chain_of_modality.errors import SignalError
 from chain_of_modality.signals._span import true_runs
+from chain_of_modality.sim.performance import REST_EFFORT
 
 MYO_RATE = 200.0
 """Sample rate [Hz] of the Myo armband's EMG stream, and of the effort profiles."""
@@ -109,6 +110,9 @@ _ARTEFACT_BAND_HZ = (1.0, 10.0)
 _ARTEFACT_KAPPA = 2.0
 _SPIKE_RATE_HZ = 2.0 / 60.0  # per channel
 _SPIKE_PEAK_LSB = (8.0, 25.0)
+
+# The real recordings' protocol (myo-readings-dataset): files of 60 s.
+_PROTOCOL_S = 60.0
 
 # emg_statistics: windows and thresholds.
 _ENVELOPE_WINDOW_S = 0.1
@@ -243,6 +247,28 @@ def synthesize_emg(
     raw += _motion_artefacts(n, channels, rng, scale)
     raw += _spikes(n, channels, rng, scale)
     return np.clip(np.floor(raw), EMG_MIN, EMG_MAX).astype(np.int16)
+
+
+def fist_protocol_effort(rng: np.random.Generator) -> np.ndarray:
+    """(12000,) effort of the real recordings' protocol: 5 s rest, 5 s fist, six times, 60 s at 200 Hz.
+
+    The person reacts 0.2-0.45 s after each cue, closes the fist in 0.1 s to a firm 90 and settles
+    into a hold at half of that (0.8 s time constant), as the real envelopes show (an onset peak
+    1.6-2.7 times the hold); the arm rests at the performance's rest effort.
+    """
+    t = np.arange(round(_PROTOCOL_S * MYO_RATE)) / MYO_RATE
+    effort = np.zeros_like(t)
+    for k in range(6):
+        on = 5.0 + 10.0 * k + rng.uniform(0.2, 0.45)
+        off = 10.0 + 10.0 * k + rng.uniform(0.2, 0.45)
+        ramp = np.clip((t - on) / 0.1, 0, 1) * np.clip((off - t) / 0.1, 0, 1)
+        effort += ramp * (45.0 + 45.0 * np.exp(-np.clip(t - on, 0, None) / 0.8))
+    return np.maximum(effort, REST_EFFORT)
+
+
+def rest_protocol_effort() -> np.ndarray:
+    """(12000,) effort of the protocol's rest-only file (0.txt): the arm at rest for 60 s."""
+    return np.full(round(_PROTOCOL_S * MYO_RATE), REST_EFFORT)
 
 
 def emg_csv_lines(
