@@ -71,9 +71,7 @@ def fist_figures(samples: np.ndarray) -> dict[str, float]:
     frequencies, power = signal.welch(samples - samples.mean(axis=0), fs=MYO_RATE, nperseg=256, axis=0)
     power = power.mean(axis=1)
     shares = [power[(frequencies >= a) & (frequencies < b)].sum() / power.sum() for a, b in BANDS_HZ]
-    neighbours = [
-        np.corrcoef(envelope[:, c], envelope[:, (c + 1) % CHANNELS])[0, 1] for c in range(CHANNELS)
-    ]
+    neighbours = [np.corrcoef(envelope[:, c], envelope[:, (c + 1) % CHANNELS])[0, 1] for c in range(CHANNELS)]
     stats = emg_statistics(samples, MYO_RATE)
     events = detect_force_events(emg_force(samples, MYO_RATE, FPS))
     starts = np.array([e.start for e in events])

@@ -23,11 +23,15 @@ _BASELINE_PERCENTILE = 20.0
 # recording, from leaving it in the noise). On the development sessions (10000-1, 10000-2,
 # 12345-1) a fist holds at least 4.8 times its baseline's envelope; in the rest-only file 12345-1
 # 0.txt a posture held for 5 s reaches 2.8 times (3.5 floors) and a brief movement 3.2 times (5
-# floors), so that with ON_RATIO at 3.0 that file has events. The price: a light grip under about
-# a third of a firm fist is not told from such movements (on the synthetic armband at medium
-# noise, 25 of 96 contractions of mixed tiers are missed, all of them light).
+# floors), so that with ON_RATIO at 3.0 that file has events. The price: a grip under about half
+# of a firm fist of the dataset is not told from such movements (on the synthetic armband at medium
+# noise, with its rest movements as large as the real ones, 30 of 96 contractions of mixed tiers
+# are missed, 27 of them light; tests/test_synth_emg.py).
 _ON_RATIO = 3.5
 _ON_RISE = 3.0
+# A rise this large [noise floors] is a contraction over any baseline (a grip right after a posture
+# held a while, which lifts the baseline): rest movements rise at most 4.1 floors in 12345-1 0.txt.
+_ON_RISE_ALONE = 6.0
 _OFF_RATIO = 1.6
 _OFF_RISE = 1.0
 # A contraction reaches its strong level within this long [s] of leaving the off level; a run that
@@ -107,7 +111,9 @@ def detect_contractions(
         while end < len(held) and held[end] >= off:
             end += 1
         run_rise = held[start:end] - base
-        run_strong = (held[start:end] + 1.0 >= _ON_RATIO * (base + 1.0)) & (run_rise >= _ON_RISE)
+        run_strong = ((held[start:end] + 1.0 >= _ON_RATIO * (base + 1.0)) & (run_rise >= _ON_RISE)) | (
+            run_rise >= _ON_RISE_ALONE
+        )
         if not run_strong[:max_rise].any():
             start += 1  # a baseline that rose: judge the next frame against its own
             continue

@@ -13,10 +13,14 @@
 Nothing heavy is imported here; import the module you need.
 """
 
-GENERATOR_VERSION = "3"
+GENERATOR_VERSION = "4"
 """Bumped whenever the same seed would give a different demo; ``synth.json`` records it.
 
 v2: the EMG calibration is in the demo's noise floors; pressing cubes is one hand's by default.
 v3: ``emg.scale`` is the squeeze's plateau mean of the EMG activation averaged over channels (it
 was the maximum over channels), so demos of v2 would read every force too low.
+v4: the EMG activation is despiked before filtering, which changes ``emg.scale``'s noise floors;
+the synthetic armband's rest is as busy as the real recordings' (postural movements up to 12 % of
+maximum and 3 s long, channels' rest levels 5-16 times apart) and its electrodes less alike
+(``benchmarks/emg_realism.py``).
 """

@@ -82,9 +82,9 @@ _RESIDUAL_GAIN = (0.0, 0.08)  # incomplete relaxation, a trait of the wearer: sh
 _RESIDUAL_TAU_S = 1.0  # ... drive's average over this time constant that lingers
 _FORCE_FLUCTUATION_SIGMA = 0.15  # log-normal wobble of each muscle's share while holding a force
 _FORCE_FLUCTUATION_HZ = 1.5
-_POSTURAL_RATE_HZ = 0.08  # small adjustments at rest, at medium noise
-_POSTURAL_EFFORT = (0.01, 0.04)  # their drive, fraction of maximum, at medium noise
-_POSTURAL_DURATION_S = (0.3, 1.0)
+_POSTURAL_RATE_HZ = 0.15  # small adjustments at rest, at medium noise
+_POSTURAL_EFFORT = (0.03, 0.12)  # their drive, fraction of maximum, at medium noise
+_POSTURAL_DURATION_S = (0.5, 3.0)
 
 # Electrodes and people.
 _MVC_RMS_LSB = 34.0  # channel-mean EMG RMS [LSB] at effort 100 for a typical wearer
@@ -92,19 +92,19 @@ _PERSON_GAIN_SIGMA = 0.3  # log-normal spread of that level between wearers (abo
 _MUSCLES = 4
 _MUSCLE_WEIGHT_SIGMA = 0.4
 _SPATIAL_KAPPA = 3.0  # von Mises concentration of a muscle's pick-up around the ring
-_LOCAL_SHARE = 0.35  # per-electrode independent share of the EMG (fibres under one electrode)
+_LOCAL_SHARE = 0.5  # per-electrode independent share of the EMG (fibres under one electrode)
 
 # Noise at medium level [LSB, after the front end unless stated].
 _AMPLIFIER_RMS_LSB = 1.0
 _TONIC_RMS_LSB = 2.5  # median per-channel tonic rest activity
-_TONIC_CHANNEL_SIGMA = 0.5  # log-normal spread of it between channels ...
-_TONIC_CHANNEL_LIMITS = (0.3, 3.5)  # ... within these factors (real: 1-17 LSB)
+_TONIC_CHANNEL_SIGMA = 1.0  # log-normal spread of it between channels ...
+_TONIC_CHANNEL_LIMITS = (0.2, 8.0)  # ... within these factors (real: 1-17 LSB)
 _TONIC_MODULATION_SIGMA = 0.3  # log-normal slow fluctuation of it
 _SLOW_CUTOFF_HZ = 0.3
 _DRIFT_RMS_LSB = 0.4
 _DRIFT_CUTOFF_HZ = 0.1
 _ARTEFACT_RATE_HZ = 1.0 / 30.0
-_ARTEFACT_PEAK_LSB = (3.0, 8.0)
+_ARTEFACT_PEAK_LSB = (2.0, 5.0)
 _ARTEFACT_DURATION_S = (0.2, 0.6)
 _ARTEFACT_BAND_HZ = (1.0, 10.0)
 _ARTEFACT_KAPPA = 2.0
