@@ -291,27 +291,23 @@ def missed_tiers(results) -> list[str]:
     return [tier for *_, errors in results for error, tier in errors if error > 0.3]
 
 
-@pytest.mark.parametrize(("noise", "most_missed"), [("low", 0), ("medium", 3)])
-def test_detector_finds_the_medium_and_firm_contractions_and_invents_none(noise, most_missed):
-    """8 medium/firm contractions a demo (rests >= 0.5 s, 0.6-3 s long). At medium noise 3 of 64
-    are missed: medium grips of weak wearers (4-5 noise floors) after rest movements, which the
-    detector cannot tell from a posture held at rest on a real armband (3.5 floors)."""
+@pytest.mark.parametrize("noise", ["low", "medium"])
+def test_detector_finds_every_medium_and_firm_contraction_and_invents_none(noise):
+    """8 medium/firm contractions a demo (rests >= 0.5 s, 0.6-3 s long), onsets within 0.3 s."""
     results = detector_agreement(("medium", "firm"), noise, seeds=range(8))
-    assert all(n_found <= n_true for n_true, n_found, _ in results)
-    missed = missed_tiers(results)
-    assert set(missed) <= {"medium"}
-    assert len(missed) <= most_missed
+    assert all(n_found == n_true for n_true, n_found, _ in results)
+    assert missed_tiers(results) == []
 
 
-@pytest.mark.parametrize(("noise", "most_missed"), [("low", 6), ("medium", 30)])
-def test_detector_misses_mostly_light_grips_and_invents_none(noise, most_missed):
-    """A light grip (18-30 % of maximum: 3-6 noise floors) can sink into what the arm does at rest on
-    a real armband, and the detector asks for more evidence than rest movements give: of 96
-    contractions in shuffled tiers, 6 (low noise, all light) and 30 (medium: 27 light) are missed."""
+@pytest.mark.parametrize(("noise", "most_missed"), [("low", 0), ("medium", 11)])
+def test_detector_misses_only_light_grips_and_invents_none(noise, most_missed):
+    """A light grip (18-30 % of maximum: 3-6 noise floors) can sink into what the arm does at rest,
+    as large on the synthetic armband as on the real ones: of 96 contractions in shuffled tiers,
+    none (low noise) and 11 (medium), all light, are missed."""
     results = detector_agreement(("light", "medium", "firm"), noise, seeds=range(12))
     assert all(n_found <= n_true for n_true, n_found, _ in results)
     missed = missed_tiers(results)
-    assert missed.count("light") >= 0.9 * len(missed) and "firm" not in missed
+    assert set(missed) <= {"light"}
     assert len(missed) <= most_missed, f"{len(missed)} of {sum(n for n, _, _ in results)} contractions missed"
 
 

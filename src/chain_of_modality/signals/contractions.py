@@ -23,10 +23,8 @@ _BASELINE_PERCENTILE = 20.0
 # recording, from leaving it in the noise). On the development sessions (10000-1, 10000-2,
 # 12345-1) a fist holds at least 4.8 times its baseline's envelope; in the rest-only file 12345-1
 # 0.txt a posture held for 5 s reaches 2.8 times (3.5 floors) and a brief movement 3.2 times (5
-# floors), so that with ON_RATIO at 3.0 that file has events. The price: a grip under about half
-# of a firm fist of the dataset is not told from such movements (on the synthetic armband at medium
-# noise, with its rest movements as large as the real ones, 30 of 96 contractions of mixed tiers
-# are missed, 27 of them light; tests/test_synth_emg.py).
+# floors), so that with ON_RATIO at 3.0 that file has events. Weaker grips are found by the
+# recording's own rest activity (below).
 _ON_RATIO = 3.5
 _ON_RISE = 3.0
 # A rise this large [noise floors] is a contraction over any baseline (a grip right after a posture
@@ -34,6 +32,19 @@ _ON_RISE = 3.0
 _ON_RISE_ALONE = 6.0
 _OFF_RATIO = 1.6
 _OFF_RISE = 1.0
+# A recording that holds a contraction by the evidence above may hold weaker ones too, judged
+# against what this arm does at rest in this recording: a run that reaches WEAK_RATIO times and
+# WEAK_RISE floors over its baseline counts when its held level peaks WEAK_PROMINENCE times over the
+# 95th percentile of the held level away from (0.5 s clear of) every run. A recording without a
+# contraction by the absolute evidence never gets one this way, so a rest-only file stays empty.
+# On the synthetic armband at medium noise, with rest movements as large as the real ones, 11 of 96
+# contractions of mixed tiers are missed, all light (tests/test_synth_emg.py); on the development
+# sessions one event too many is found in 21 gesture files.
+_WEAK_RATIO = 2.0
+_WEAK_RISE = 1.5
+_WEAK_PROMINENCE = 2.0
+_REST_MARGIN_S = 0.5
+_REST_CEILING_PERCENTILE = 95.0
 # A contraction reaches its strong level within this long [s] of leaving the off level; a run that
 # does not is a baseline that stepped up (a gain change, a new posture), and the frames after its
 # start are judged again, against the baseline that follows the step.
@@ -68,12 +79,12 @@ def detect_contractions(
     Steps: back to noise floors (``values * full_scale``); the held level (running median over
     ``HELD_S``); runs that stay ``_OFF_RATIO`` times (and ``_OFF_RISE`` floors) over the envelope of
     the baseline before them and, within ``_MAX_RISE_S``, reach ``_ON_RATIO`` times and
-    ``_ON_RISE`` floors over it; merge runs
-    separated by a dip shorter than ``max_dip_s``; tighten each to where its rise stays above a
-    quarter of its own median rise (splitting it where it falls back under for longer than
+    ``_ON_RISE`` floors over it; merge runs separated by a dip shorter than ``max_dip_s``; tighten
+    each to where its rise stays above a quarter of its own median rise (splitting it where it falls back under for longer than
     ``max_dip_s``, as between two grips without full relaxation); drop those shorter than
-    ``min_duration_s``. No part of this depends on the strongest contraction of the recording, so
-    a recording with no contraction at all gives none.
+    ``min_duration_s``. If any is left, add the runs found at the weak thresholds that stand out
+    of the recording's rest activity (``_WEAK_PROMINENCE``). Nothing depends on the strongest
+    contraction of the recording, and a recording with no contraction at all gives none.
 
     Args:
         values: (n_frames,) force in [0, 1], frame k at k / fps s.
@@ -91,13 +102,37 @@ def detect_contractions(
     values = np.asarray(values, dtype=np.float64)
     held = held_level(values * full_scale, fps)
     window = max(1, int(round(BASELINE_S * fps)))
-    max_rise = max(1, int(round(_MAX_RISE_S * fps)))
     # The percentile over the window ending at each frame.
     before = percentile_filter(
         held, _BASELINE_PERCENTILE, size=window, mode="nearest", origin=(window - 1) // 2
     )
     # In the first window there is no second before: its frames share the first second's baseline.
     before[: window - 1] = np.percentile(held[:window], _BASELINE_PERCENTILE)
+    max_dip = int(np.ceil(max_dip_s * fps - 1e-9))
+    min_frames = min_duration_s * fps
+    strong = [
+        run for run in _runs(held, before, fps, _ON_RATIO, _ON_RISE, max_dip) if run[1] - run[0] >= min_frames
+    ]
+    runs = list(strong)
+    if strong:
+        weak = [
+            (a, b)
+            for a, b in _runs(held, before, fps, _WEAK_RATIO, _WEAK_RISE, max_dip)
+            if b - a >= min_frames and not any(a < d and c < b for c, d in strong)
+        ]
+        ceiling = _rest_ceiling(held, strong + weak, int(round(_REST_MARGIN_S * fps)), fps)
+        runs += [(a, b) for a, b in weak if held[a:b].max() >= _WEAK_PROMINENCE * ceiling]
+    return [
+        ForceEvent.detected(a / fps, (b - 1) / fps, float(values[a:b].max()), plateau_level(values[a:b], fps))
+        for a, b in sorted(runs)
+    ]
+
+
+def _runs(
+    held: np.ndarray, before: np.ndarray, fps: float, on_ratio: float, on_rise: float, max_dip: int
+) -> list[tuple[int, int]]:
+    """[start, end) frame runs of contraction at the ``on_ratio`` and ``on_rise`` thresholds."""
+    max_rise = max(1, int(round(_MAX_RISE_S * fps)))
     rise = np.zeros_like(held)
     strong = np.zeros(len(held), dtype=bool)
     candidates = []
@@ -111,7 +146,7 @@ def detect_contractions(
         while end < len(held) and held[end] >= off:
             end += 1
         run_rise = held[start:end] - base
-        run_strong = ((held[start:end] + 1.0 >= _ON_RATIO * (base + 1.0)) & (run_rise >= _ON_RISE)) | (
+        run_strong = ((held[start:end] + 1.0 >= on_ratio * (base + 1.0)) & (run_rise >= on_rise)) | (
             run_rise >= _ON_RISE_ALONE
         )
         if not run_strong[:max_rise].any():
@@ -120,18 +155,21 @@ def detect_contractions(
         rise[start:end], strong[start:end] = run_rise, run_strong
         candidates.append((start, end))
         start = end
-    max_dip = int(np.ceil(max_dip_s * fps - 1e-9))
-    runs = _merge_short_gaps(candidates, max_dip)
-    runs = [
+    return [
         (a + start, a + end)
-        for a, b in runs
+        for a, b in _merge_short_gaps(candidates, max_dip)
         for start, end in _merge_short_gaps(_own_level_runs(rise[a:b], strong[a:b]), max_dip)
     ]
-    return [
-        ForceEvent.detected(a / fps, (b - 1) / fps, float(values[a:b].max()), plateau_level(values[a:b], fps))
-        for a, b in runs
-        if (b - a) / fps >= min_duration_s
-    ]
+
+
+def _rest_ceiling(held: np.ndarray, runs: list[tuple[int, int]], margin: int, fps: float) -> float:
+    """High percentile of ``held`` away from ``runs``: what the arm does at rest; inf with under 1 s."""
+    rest = np.ones(len(held), dtype=bool)
+    for a, b in runs:
+        rest[max(0, a - margin) : b + margin] = False
+    if rest.sum() < fps:
+        return np.inf
+    return float(np.percentile(held[rest], _REST_CEILING_PERCENTILE))
 
 
 def _own_level_runs(rise: np.ndarray, strong: np.ndarray) -> list[tuple[int, int]]:
