@@ -80,8 +80,9 @@ def detect_contractions(
     ``HELD_S``); runs that stay ``_OFF_RATIO`` times (and ``_OFF_RISE`` floors) over the envelope of
     the baseline before them and, within ``_MAX_RISE_S``, reach ``_ON_RATIO`` times and
     ``_ON_RISE`` floors over it; merge runs separated by a dip shorter than ``max_dip_s``; tighten
-    each to where its rise stays above a quarter of its own median rise (splitting it where it falls back under for longer than
-    ``max_dip_s``, as between two grips without full relaxation); drop those shorter than
+    each to where its rise stays above a quarter of its own median rise (splitting it where it
+    falls back under for longer than ``max_dip_s``, as between two grips without full
+    relaxation); drop those shorter than
     ``min_duration_s``. If any is left, add the runs found at the weak thresholds that stand out
     of the recording's rest activity (``_WEAK_PROMINENCE``). Nothing depends on the strongest
     contraction of the recording, and a recording with no contraction at all gives none.
