@@ -299,11 +299,11 @@ def test_detector_finds_every_medium_and_firm_contraction_and_invents_none(noise
     assert missed_tiers(results) == []
 
 
-@pytest.mark.parametrize(("noise", "most_missed"), [("low", 0), ("medium", 11)])
+@pytest.mark.parametrize(("noise", "most_missed"), [("low", 0), ("medium", 10)])
 def test_detector_misses_only_light_grips_and_invents_none(noise, most_missed):
     """A light grip (18-30 % of maximum: 3-6 noise floors) can sink into what the arm does at rest,
     as large on the synthetic armband as on the real ones: of 96 contractions in shuffled tiers,
-    none (low noise) and 11 (medium), all light, are missed."""
+    none (low noise) and 10 (medium), all light, are missed."""
     results = detector_agreement(("light", "medium", "firm"), noise, seeds=range(12))
     assert all(n_found <= n_true for n_true, n_found, _ in results)
     missed = missed_tiers(results)

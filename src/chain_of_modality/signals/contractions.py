@@ -37,10 +37,10 @@ _OFF_RISE = 1.0
 # WEAK_RISE floors over its baseline counts when its held level peaks WEAK_PROMINENCE times over the
 # 95th percentile of the held level away from (0.5 s clear of) every run. A recording without a
 # contraction by the absolute evidence never gets one this way, so a rest-only file stays empty.
-# On the synthetic armband at medium noise, with rest movements as large as the real ones, 11 of 96
+# On the synthetic armband at medium noise, with rest movements as large as the real ones, 10 of 96
 # contractions of mixed tiers are missed, all light (tests/test_synth_emg.py); on the development
 # sessions one event too many is found in 21 gesture files.
-_WEAK_RATIO = 2.0
+_WEAK_RATIO = 1.8
 _WEAK_RISE = 1.5
 _WEAK_PROMINENCE = 2.0
 _REST_MARGIN_S = 0.5
