@@ -18,6 +18,8 @@ from chain_of_modality.synth.emg import (
     MYO_RATE,
     emg_csv_lines,
     emg_statistics,
+    fist_protocol_effort,
+    rest_protocol_effort,
     synthesize_emg,
     write_emg_csv,
 )
@@ -46,23 +48,6 @@ TOLERANCES = {
 def real_fist(myo_dir, session):
     """(n, 8) EMG of a real fist recording (the ninth column, the gesture label, dropped)."""
     return np.loadtxt(myo_dir / session / "7.txt", delimiter=",", dtype=np.int64)[:, :8]
-
-
-def fist_protocol_effort(rng):
-    """(12000,) effort like the real protocol: 5 s rest, 5 s fist, six times, 60 s at 200 Hz.
-
-    The person reacts 0.2-0.45 s after each cue, closes the fist in 0.1 s to a firm 90 and
-    settles into a hold at half of that (0.8 s time constant), as the real envelopes show (an
-    onset peak 1.6-2.7 times the hold); the arm rests at the performance's rest effort.
-    """
-    t = np.arange(12000) / MYO_RATE
-    effort = np.zeros_like(t)
-    for k in range(6):
-        on = 5.0 + 10.0 * k + rng.uniform(0.2, 0.45)
-        off = 10.0 + 10.0 * k + rng.uniform(0.2, 0.45)
-        ramp = np.clip((t - on) / 0.1, 0, 1) * np.clip((off - t) / 0.1, 0, 1)
-        effort += ramp * (45.0 + 45.0 * np.exp(-np.clip(t - on, 0, None) / 0.8))
-    return np.maximum(effort, REST_EFFORT)
 
 
 def contraction_profile(rng, tiers, k=8):
@@ -111,7 +96,16 @@ def test_synthetic_statistics_lie_within_the_range_of_the_real_fist_recordings(m
     for name, tolerance in TOLERANCES.items():
         low, high = min(r[name] for r in real), max(r[name] for r in real)
         assert within(typical[name], low, high, tolerance), f"{name} out of range:\n{table}"
-    assert all(s["n_contractions"] == 6 for s in synthetic)
+
+
+def test_the_detector_counts_the_six_synthetic_fists_and_no_event_at_rest():
+    """As on the real recordings (``benchmarks/emg_realism.py`` prints both)."""
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        fists = synthesize_emg(fist_protocol_effort(rng), rng=rng)
+        assert len(detect_force_events(emg_force(fists, MYO_RATE, FPS))) == 6
+        rest = synthesize_emg(rest_protocol_effort(), rng=rng)
+        assert detect_force_events(emg_force(rest, MYO_RATE, FPS)) == []
 
 
 def test_statistics_of_a_known_signal():
@@ -183,9 +177,12 @@ def test_noise_levels_scale_the_rest_and_leave_contractions_alone():
 def test_spectrum_has_the_armbands_mains_notch():
     """The real stream has notches at 50 and 60 Hz (power 0.07 and 0.6 of the 40-45 Hz level)."""
     effort = np.full(int(20 * MYO_RATE), 50.0)
-    x = synthesize_emg(effort, rng=np.random.default_rng(1)).astype(float)
-    frequencies, power = signal.welch(x, fs=MYO_RATE, nperseg=400, axis=0)
-    mean = power.mean(axis=1)
+    spectra = []
+    for seed in range(4):  # one wearer's loudest channel makes a single spectrum noisy
+        x = synthesize_emg(effort, rng=np.random.default_rng(seed)).astype(float)
+        frequencies, power = signal.welch(x, fs=MYO_RATE, nperseg=400, axis=0)
+        spectra.append(power.mean(axis=1))
+    mean = np.mean(spectra, axis=0)
     at = {f: mean[np.argmin(np.abs(frequencies - f))] for f in (42.5, 50.0, 55.0, 60.0)}
     assert at[50.0] < 0.2 * min(at[42.5], at[55.0])
     assert at[60.0] < 0.8 * at[55.0]
@@ -276,39 +273,42 @@ def test_csv_rejects_bad_samples_and_rates(samples, rate, message):
 
 
 def detector_agreement(tiers, noise, seeds):
-    """Per demo: (true contractions, events found, onset error [s] of the nearest event to each)."""
+    """Per demo: (true contractions, events found, [(onset error [s] of the nearest event, tier)])."""
     results = []
     for seed in seeds:
         rng = np.random.default_rng(seed)
         effort, spans = contraction_profile(rng, tiers)
         events = detect_force_events(emg_force(synthesize_emg(effort, rng=rng, noise=noise), MYO_RATE, FPS))
-        errors = [min((abs(e.start - start) for e in events), default=math.inf) for start, *_ in spans]
+        errors = [
+            (min((abs(e.start - start) for e in events), default=math.inf), tier) for start, *_, tier in spans
+        ]
         results.append((len(spans), len(events), errors))
     return results
 
 
+def missed_tiers(results) -> list[str]:
+    """The tiers of the contractions with no event starting within 0.3 s of them."""
+    return [tier for *_, errors in results for error, tier in errors if error > 0.3]
+
+
 @pytest.mark.parametrize("noise", ["low", "medium"])
-def test_detector_finds_every_medium_and_firm_contraction(noise):
-    """K medium/firm contractions (rests >= 0.5 s, 0.6-3 s long) give K events, onsets within 0.3 s."""
-    for n_true, n_found, errors in detector_agreement(("medium", "firm"), noise, seeds=range(8)):
-        assert n_found == n_true
-        assert max(errors) <= 0.3
+def test_detector_finds_every_medium_and_firm_contraction_and_invents_none(noise):
+    """8 medium/firm contractions a demo (rests >= 0.5 s, 0.6-3 s long), onsets within 0.3 s."""
+    results = detector_agreement(("medium", "firm"), noise, seeds=range(8))
+    assert all(n_found == n_true for n_true, n_found, _ in results)
+    assert missed_tiers(results) == []
 
 
-def test_detector_finds_every_contraction_of_mixed_tiers_at_low_noise():
-    """The issue's check: K contractions (light/medium/firm, rests >= 0.5 s) give K events within 0.3 s."""
-    for n_true, n_found, errors in detector_agreement(("light", "medium", "firm"), "low", seeds=range(12)):
-        assert n_found == n_true
-        assert max(errors) <= 0.3
-
-
-def test_detector_misses_few_light_contractions_and_invents_none_at_medium_noise():
-    """At the real armbands' noise a light grip can sink into the rest activity: 6 of 320 over 40
-    demos (36 before light grips were also judged by the level they hold)."""
-    results = detector_agreement(("light", "medium", "firm"), "medium", seeds=range(12))
+@pytest.mark.parametrize(("noise", "most_missed"), [("low", 0), ("medium", 10)])
+def test_detector_misses_only_light_grips_and_invents_none(noise, most_missed):
+    """A light grip (18-30 % of maximum: 3-6 noise floors) can sink into what the arm does at rest,
+    as large on the synthetic armband as on the real ones: of 96 contractions in shuffled tiers,
+    none (low noise) and 10 (medium), all light, are missed."""
+    results = detector_agreement(("light", "medium", "firm"), noise, seeds=range(12))
     assert all(n_found <= n_true for n_true, n_found, _ in results)
-    missed = sum(error > 0.3 for *_, errors in results for error in errors)
-    assert missed <= 4, f"{missed} of {sum(n for n, _, _ in results)} contractions missed"
+    missed = missed_tiers(results)
+    assert set(missed) <= {"light"}
+    assert len(missed) <= most_missed, f"{len(missed)} of {sum(n for n, _, _ in results)} contractions missed"
 
 
 def _calibrated_errors(reference: bool, seeds) -> np.ndarray:

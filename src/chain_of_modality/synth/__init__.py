@@ -14,7 +14,7 @@
 Nothing heavy is imported here; import the module you need.
 """
 
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 """Bumped whenever the same seed would give a different demo; ``synth.json`` records it.
 
 v2: the EMG calibration is in the demo's noise floors; pressing cubes is one hand's by default.
@@ -23,4 +23,8 @@ was the maximum over channels), so demos of v2 would read every force too low.
 v4: ``hands.json`` is MediaPipe's tracking of the video (``tracks`` in ``synth.json``; the simulated
 tracker on request) and ``hands_true.json`` holds the true tips; the camera is framed to keep the
 hands in the picture; fingers have three phalanges and the skin is matt.
+v5: the EMG activation is despiked before filtering, which changes ``emg.scale``'s noise floors;
+the synthetic armband's rest is as busy as the real recordings' (postural movements up to 12 % of
+maximum and 3 s long, channels' rest levels 5-16 times apart) and its electrodes less alike
+(``benchmarks/emg_realism.py``).
 """

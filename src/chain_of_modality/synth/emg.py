@@ -39,6 +39,7 @@ from scipy import ndimage, signal
 
 from chain_of_modality.errors import SignalError
 from chain_of_modality.signals._span import true_runs
+from chain_of_modality.sim.performance import REST_EFFORT
 
 MYO_RATE = 200.0
 """Sample rate [Hz] of the Myo armband's EMG stream, and of the effort profiles."""
@@ -81,9 +82,9 @@ _RESIDUAL_GAIN = (0.0, 0.08)  # incomplete relaxation, a trait of the wearer: sh
 _RESIDUAL_TAU_S = 1.0  # ... drive's average over this time constant that lingers
 _FORCE_FLUCTUATION_SIGMA = 0.15  # log-normal wobble of each muscle's share while holding a force
 _FORCE_FLUCTUATION_HZ = 1.5
-_POSTURAL_RATE_HZ = 0.08  # small adjustments at rest, at medium noise
-_POSTURAL_EFFORT = (0.01, 0.04)  # their drive, fraction of maximum, at medium noise
-_POSTURAL_DURATION_S = (0.3, 1.0)
+_POSTURAL_RATE_HZ = 0.15  # small adjustments at rest, at medium noise
+_POSTURAL_EFFORT = (0.03, 0.12)  # their drive, fraction of maximum, at medium noise
+_POSTURAL_DURATION_S = (0.5, 3.0)
 
 # Electrodes and people.
 _MVC_RMS_LSB = 34.0  # channel-mean EMG RMS [LSB] at effort 100 for a typical wearer
@@ -91,24 +92,27 @@ _PERSON_GAIN_SIGMA = 0.3  # log-normal spread of that level between wearers (abo
 _MUSCLES = 4
 _MUSCLE_WEIGHT_SIGMA = 0.4
 _SPATIAL_KAPPA = 3.0  # von Mises concentration of a muscle's pick-up around the ring
-_LOCAL_SHARE = 0.35  # per-electrode independent share of the EMG (fibres under one electrode)
+_LOCAL_SHARE = 0.5  # per-electrode independent share of the EMG (fibres under one electrode)
 
 # Noise at medium level [LSB, after the front end unless stated].
 _AMPLIFIER_RMS_LSB = 1.0
 _TONIC_RMS_LSB = 2.5  # median per-channel tonic rest activity
-_TONIC_CHANNEL_SIGMA = 0.5  # log-normal spread of it between channels ...
-_TONIC_CHANNEL_LIMITS = (0.3, 3.5)  # ... within these factors (real: 1-17 LSB)
+_TONIC_CHANNEL_SIGMA = 1.0  # log-normal spread of it between channels ...
+_TONIC_CHANNEL_LIMITS = (0.2, 8.0)  # ... within these factors (real: 1-17 LSB)
 _TONIC_MODULATION_SIGMA = 0.3  # log-normal slow fluctuation of it
 _SLOW_CUTOFF_HZ = 0.3
 _DRIFT_RMS_LSB = 0.4
 _DRIFT_CUTOFF_HZ = 0.1
 _ARTEFACT_RATE_HZ = 1.0 / 30.0
-_ARTEFACT_PEAK_LSB = (3.0, 8.0)
+_ARTEFACT_PEAK_LSB = (2.0, 5.0)
 _ARTEFACT_DURATION_S = (0.2, 0.6)
 _ARTEFACT_BAND_HZ = (1.0, 10.0)
 _ARTEFACT_KAPPA = 2.0
 _SPIKE_RATE_HZ = 2.0 / 60.0  # per channel
 _SPIKE_PEAK_LSB = (8.0, 25.0)
+
+# The real recordings' protocol (myo-readings-dataset): files of 60 s.
+_PROTOCOL_S = 60.0
 
 # emg_statistics: windows and thresholds.
 _ENVELOPE_WINDOW_S = 0.1
@@ -243,6 +247,28 @@ def synthesize_emg(
     raw += _motion_artefacts(n, channels, rng, scale)
     raw += _spikes(n, channels, rng, scale)
     return np.clip(np.floor(raw), EMG_MIN, EMG_MAX).astype(np.int16)
+
+
+def fist_protocol_effort(rng: np.random.Generator) -> np.ndarray:
+    """(12000,) effort of the real recordings' protocol: 5 s rest, 5 s fist, six times, 60 s at 200 Hz.
+
+    The person reacts 0.2-0.45 s after each cue, closes the fist in 0.1 s to a firm 90 and settles
+    into a hold at half of that (0.8 s time constant), as the real envelopes show (an onset peak
+    1.6-2.7 times the hold); the arm rests at the performance's rest effort.
+    """
+    t = np.arange(round(_PROTOCOL_S * MYO_RATE)) / MYO_RATE
+    effort = np.zeros_like(t)
+    for k in range(6):
+        on = 5.0 + 10.0 * k + rng.uniform(0.2, 0.45)
+        off = 10.0 + 10.0 * k + rng.uniform(0.2, 0.45)
+        ramp = np.clip((t - on) / 0.1, 0, 1) * np.clip((off - t) / 0.1, 0, 1)
+        effort += ramp * (45.0 + 45.0 * np.exp(-np.clip(t - on, 0, None) / 0.8))
+    return np.maximum(effort, REST_EFFORT)
+
+
+def rest_protocol_effort() -> np.ndarray:
+    """(12000,) effort of the protocol's rest-only file (0.txt): the arm at rest for 60 s."""
+    return np.full(round(_PROTOCOL_S * MYO_RATE), REST_EFFORT)
 
 
 def emg_csv_lines(
