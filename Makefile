@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml constraints.txt
 # with the built-in reasoner, compiled, executed on the simulated ALOHA, scored, reported; then the
 # force events of a real Myo armband recording.
 demo: $(STAMP)
-	$(BIN)/com synth open_bottle demo-out --seed 0
+	$(BIN)/com synth open_bottle demo-out --seed 0 --tracks simulated
 	$(BIN)/com inspect demo-out/open_bottle-0000 --plot demo-out/timeline.png
 	$(BIN)/com run demo-out/open_bottle-0000 --out demo-out/run
 	$(BIN)/com score demo-out/run/plan.json demo-out/open_bottle-0000/plan.json
