@@ -67,8 +67,7 @@ def simulate_tracker(
         SignalError: unknown noise level.
     """
     level = noise_scale(noise)
-    width, height = size
-    px = level * width / _REFERENCE_WIDTH
+    px = level * size[0] / _REFERENCE_WIDTH
     n = len(pixels)
     points = np.array(pixels, dtype=float)
     points += rng.normal(0, _WHITE_PX * px, points.shape)
@@ -76,8 +75,7 @@ def simulate_tracker(
     points += _drift(rng, (n, 2, 2, 2), fps, _TIP_DRIFT_PX * px)
     points += occluded[..., None] * rng.normal(0, _OCCLUDED_PX * px, points.shape)
 
-    inside = np.isfinite(points).all(axis=-1) & (points[..., 0] >= 0) & (points[..., 0] < width)
-    inside &= (points[..., 1] >= 0) & (points[..., 1] < height)
+    inside = _inside(points, size)
     hidden = occluded.sum(axis=-1)
     seen = inside.all(axis=-1) & (hidden < 2)
     seen &= ~((hidden == 1) & (rng.random((n, 2)) < _OCCLUDED_DROP * level))
@@ -90,20 +88,7 @@ def simulate_tracker(
     for values in (points, confidence, sizes):
         values[swapped] = values[swapped][:, ::-1]
     confidence[swapped] *= 0.8
-    points[~seen] = np.nan
-    confidence[~seen] = np.nan
-    sizes[~seen] = np.nan
-    return HandTracks(
-        fps=fps,
-        width=width,
-        height=height,
-        source=TRACKER_SOURCE,
-        times=np.arange(n) / fps,
-        points=points,
-        confidence=confidence,
-        interpolated=np.zeros((n, 2), dtype=bool),
-        hand_size=sizes,
-    )
+    return _frame_tracks(points, confidence, sizes, seen, fps, size, TRACKER_SOURCE)
 
 
 def true_tracks(
@@ -123,21 +108,40 @@ def true_tracks(
         the image; its ``confidence`` is the share of its tips not hidden behind an object
         (1, 0.5 or 0), so a hand hidden whole is still told apart from one out of the image.
     """
-    width, height = size
     points = np.array(pixels, dtype=float)
-    inside = np.isfinite(points).all(axis=-1) & (points[..., 0] >= 0) & (points[..., 0] < width)
-    inside = (inside & (points[..., 1] >= 0) & (points[..., 1] < height)).all(axis=-1)
     confidence = 1.0 - np.asarray(occluded, dtype=float).mean(axis=-1)
     sizes = np.asarray(hand_size, dtype=float).copy()
-    points[~inside] = np.nan
-    confidence[~inside] = np.nan
-    sizes[~inside] = np.nan
+    return _frame_tracks(
+        points, confidence, sizes, _inside(points, size).all(axis=-1), fps, size, TRUTH_SOURCE
+    )
+
+
+def _inside(points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(..., 2 tips) bool: each (x, y) point is finite and within the ``size`` (width, height) image."""
+    width, height = size
+    x, y = points[..., 0], points[..., 1]
+    return np.isfinite(points).all(axis=-1) & (x >= 0) & (x < width) & (y >= 0) & (y < height)
+
+
+def _frame_tracks(
+    points: np.ndarray,
+    confidence: np.ndarray,
+    sizes: np.ndarray,
+    seen: np.ndarray,
+    fps: float,
+    size: tuple[int, int],
+    source: str,
+) -> HandTracks:
+    """Tracks on the video's frame clock; each (frame, hand) not ``seen`` is blanked to NaN in place."""
+    points[~seen] = np.nan
+    confidence[~seen] = np.nan
+    sizes[~seen] = np.nan
     n = len(points)
     return HandTracks(
         fps=fps,
-        width=width,
-        height=height,
-        source=TRUTH_SOURCE,
+        width=size[0],
+        height=size[1],
+        source=source,
         times=np.arange(n) / fps,
         points=points,
         confidence=confidence,
