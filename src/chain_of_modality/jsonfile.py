@@ -79,6 +79,19 @@ def parse_json(
         error: the text is not JSON or does not fit ``kind``; one line naming ``label`` and the field.
     """
     try:
+        return _adapter(kind).validate_json(text)
+    except ValidationError as problem:
+        if any(item["type"] == "json_invalid" for item in problem.errors(include_url=False)):
+            _raise_unless_json(text, error, label, fix)
+        raise error(f"{label}: {_describe(problem)}{_suffix(fix)}") from None
+
+
+def _raise_unless_json(text: str | bytes, error: type[ChainOfModalityError], label: str, fix: str) -> None:
+    """The standard library's wording of why ``text`` is not JSON (line and column), if it is not.
+
+    Only called once pydantic has refused the text, so a valid file is parsed once.
+    """
+    try:
         json.loads(text)
     except json.JSONDecodeError as problem:
         raise error(
@@ -87,10 +100,6 @@ def parse_json(
         ) from None
     except UnicodeDecodeError as problem:
         raise error(f"{label}: not UTF-8 text ({problem.reason}){_suffix(fix)}") from None
-    try:
-        return _adapter(kind).validate_json(text)
-    except ValidationError as problem:
-        raise error(f"{label}: {_describe(problem)}{_suffix(fix)}") from None
 
 
 def validate_document(

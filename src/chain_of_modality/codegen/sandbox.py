@@ -43,7 +43,7 @@ from typing import Any
 
 from chain_of_modality.codegen import walls
 from chain_of_modality.codegen.errors import ProgramRejectedError, SandboxError
-from chain_of_modality.codegen.validate import MAX_ROUND_DIGITS, SAFE_BUILTINS, validate_program
+from chain_of_modality.codegen.validate import MAX_RANGE, MAX_ROUND_DIGITS, SAFE_BUILTINS, validate_program
 from chain_of_modality.errors import ChainOfModalityError
 
 _FILENAME = "<program>"
@@ -663,7 +663,7 @@ def program_globals_for(
         return call
 
     safe = {name: getattr(builtins, name) for name in SAFE_BUILTINS}
-    safe.update(print=log.print, range=_bounded_range(1000), round=_round)
+    safe.update(print=log.print, range=_bounded_range(MAX_RANGE), round=_round)
     program_globals: dict[str, Any] = {
         "__builtins__": safe,
         "_com_step": budget.step,

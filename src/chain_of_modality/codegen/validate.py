@@ -34,6 +34,7 @@ MAX_NODES = 2000
 MAX_DEPTH = 100  # nested AST levels, measured without recursion before anything else walks the tree
 MAX_STRING_CHARS = 10_000
 MAX_ITEMS = 1000  # elements of one tuple or list literal
+MAX_RANGE = 1000  # numbers one range() may give, checked here where constant and in the sandbox where not
 MAX_INT_DIGITS = 12
 MAX_EXPONENT = 64  # largest constant exponent of ``**``
 MAX_ROUND_DIGITS = 30  # largest |ndigits| of ``round``: round(7, -10**9) computes 10**(10**9)
@@ -104,7 +105,7 @@ def program_text(data: bytes) -> str:
         ) from None
 
 
-def validate_program(source: str, skills: Collection[str], *, max_range: int = 1000) -> ast.Module:
+def validate_program(source: str, skills: Collection[str], *, max_range: int = MAX_RANGE) -> ast.Module:
     """Parse ``source`` and check it against the allow-list.
 
     Every input gives a module or a refusal: a program too deep or too large for the checker

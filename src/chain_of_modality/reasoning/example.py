@@ -42,8 +42,9 @@ from chain_of_modality.reasoning.analysis_text import (
 )
 from chain_of_modality.reasoning.config import AnalysisConfig
 from chain_of_modality.reasoning.material import Material, build_material
-from chain_of_modality.signals.events import ForceEvent, tier_of
+from chain_of_modality.signals.events import ForceEvent
 from chain_of_modality.signals.force import ForceKind, ForceSignal
+from chain_of_modality.tiers import force_tier
 
 EXAMPLE_TASK = "example_apple_can"
 """The task of the example demonstration."""
@@ -324,13 +325,13 @@ def findings_from_plan(
             if force_kind == "emg":
                 raise ValueError(f"no force event detected for steps {[j + 1 for j in group]}")
             continue
-        held = max(event.peak if event.held is None else event.held for event in found)
-        finding = ForceEvent(
-            found[0].start, max(e.end for e in found), max(e.peak for e in found), tier_of(held), held
+        held = max(event.level for event in found)
+        finding = ForceEvent.detected(
+            found[0].start, max(e.end for e in found), max(e.peak for e in found), held
         )
         forces = [plan.steps[j].force for j in group if senses(plan.steps[j], force_kind)]
-        if forces and tier_of(forces[0] / 100) != finding.tier:
-            expected = tier_of(forces[0] / 100)
+        expected = force_tier(forces[0]) if forces else finding.tier
+        if expected != finding.tier:
             raise ValueError(
                 f"force event {len(force) + 1} reads {finding.tier}, but its steps are {expected}"
             )

@@ -69,7 +69,7 @@ a few percent is a contraction."""
 def detect_contractions(
     values: np.ndarray,
     fps: float,
-    full_scale: float = NOISE_FREE_FULL_SCALE,
+    full_scale: float | None = None,
     *,
     min_duration_s: float = MIN_DURATION_S,
     max_dip_s: float = MAX_DIP_S,
@@ -90,7 +90,8 @@ def detect_contractions(
     Args:
         values: (n_frames,) force in [0, 1], frame k at k / fps s.
         fps: frame rate [Hz].
-        full_scale: activation [noise floors] that force 1 means (``ForceSignal.full_scale``).
+        full_scale: activation [noise floors] that force 1 means (``ForceSignal.full_scale``); None: a
+            noise-free signal's (:data:`NOISE_FREE_FULL_SCALE`).
         min_duration_s: shortest contraction kept [s].
         max_dip_s: longest dip [s] that does not split a contraction.
 
@@ -101,6 +102,7 @@ def detect_contractions(
     from scipy.ndimage import percentile_filter
 
     values = np.asarray(values, dtype=np.float64)
+    full_scale = NOISE_FREE_FULL_SCALE if full_scale is None else full_scale
     held = held_level(values * full_scale, fps)
     window = max(1, int(round(BASELINE_S * fps)))
     # The percentile over the window ending at each frame.

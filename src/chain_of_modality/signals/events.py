@@ -9,7 +9,7 @@ import numpy as np
 
 from chain_of_modality.errors import SignalError
 from chain_of_modality.signals._span import ForceEvent
-from chain_of_modality.signals.contractions import NOISE_FREE_FULL_SCALE, detect_contractions
+from chain_of_modality.signals.contractions import detect_contractions
 from chain_of_modality.signals.force import DEFAULT_DB_RANGE, ForceSignal, OnsetEnvelope
 from chain_of_modality.signals.onsets import detect_hits
 from chain_of_modality.tiers import FIRM_FROM, LIGHT_BELOW, TIERS, Tier, tier_of
@@ -37,8 +37,7 @@ def detect_force_events(force: ForceSignal, **options: Any) -> list[ForceEvent]:
         SignalError: an option the detector for ``force.kind`` does not have, or a bad option value.
     """
     if force.kind == "emg":
-        full_scale = NOISE_FREE_FULL_SCALE if force.full_scale is None else force.full_scale
-        detector, source = detect_contractions, (force.values, force.fps, full_scale)
+        detector, source = detect_contractions, (force.values, force.fps, force.full_scale)
     else:
         detector, source = detect_hits, (force.onsets or _frame_onsets(force),)
     _check_options(detector, options)

@@ -11,10 +11,10 @@ from chain_of_modality.reasoning.analysis_text import Findings, HandFinding, Obj
 from chain_of_modality.reasoning.builtin.hands import holds_for_other
 from chain_of_modality.tiers import TIER_FORCE, tier_of
 
-UNMEASURED_FORCE = 50.0
+UNMEASURED_FORCE = TIER_FORCE["medium"]
 """Force [0-100] of an action whose force no sensor measured: the middle of the scale, stated as such."""
 
-BRACING_FORCE = 85.0
+BRACING_FORCE = TIER_FORCE["firm"]
 """Force [0-100] of an unmeasured grasp that holds an object steady while the other hand works on it:
 a brace must resist the other hand's push and torque, a firm grip (the firm tier's centre)."""
 
