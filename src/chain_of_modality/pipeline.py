@@ -20,7 +20,6 @@ from chain_of_modality.errors import ChainOfModalityError
 from chain_of_modality.plan import TaskPlan, save_plan
 from chain_of_modality.reasoning import BUILTIN
 from chain_of_modality.robot.robots import DEFAULT_ROBOT
-from chain_of_modality.synth.generate import load_synth
 from chain_of_modality.tasks import Task, Variation, get_task
 from chain_of_modality.trials import ExecutionReport, FindModel, TrialResult, execute
 
@@ -95,6 +94,8 @@ def demo_task(demo: Path, task: str | None) -> tuple[Task, Variation | None]:
         DemoFormatError: the ``synth.json`` is not a synth record.
     """
     synth = demo / SYNTH_FILE
+    from chain_of_modality.synth.generate import load_synth  # here: the synth stack costs ~0.5 s of imports
+
     provenance = load_synth(synth) if synth.is_file() else None
     if task is None:
         if provenance is None:
